@@ -1,0 +1,38 @@
+"""Packaging for the rrr_redundancy ament_python package."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'rrr_redundancy'
+
+data_files = [
+    ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+    ('share/' + package_name, ['package.xml']),
+    ('share/' + package_name + '/config', sorted(glob('config/*.yaml'))),
+]
+launch_files = sorted(glob('launch/*'))
+if launch_files:
+    data_files.append(('share/' + package_name + '/launch', launch_files))
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*', 'benchmarks', 'benchmarks.*']),
+    data_files=data_files,
+    install_requires=['numpy', 'scipy', 'PyYAML', 'setuptools'],
+    zip_safe=True,
+    maintainer='rrr_redundancy maintainers',
+    maintainer_email='maintainers@example.com',
+    description=(
+        'Planar kinematically redundant 3(P)RRR parallel robot: numerical '
+        'core, redundancy strategies and ROS 2 node suite after Kotlarski '
+        'et al., ICRA 2010.'
+    ),
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'rrr-accuracy-report = rrr_redundancy.report:main',
+        ],
+    },
+)
