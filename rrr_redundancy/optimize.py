@@ -1,0 +1,96 @@
+"""
+Optimization of the prismatic actuator position delta (eq. 8 of the paper).
+
+``delta_opt = argmin_delta gamma``; over several poses (a trajectory segment, say) the cost is the
+largest gamma among them, so that the worst pose of the segment is made as good as possible.
+The paper's optimizer is bounded golden-section search with parabolic interpolation (Brent's
+method, ``scipy.optimize.minimize_scalar(method="bounded")``), which is local: a coarse scan over
+the stroke picks the bracket first, so that a secondary minimum is not taken for the global one.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple, Optional, Tuple
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+__all__ = ['DeltaOptimum', 'optimal_delta', 'segment_cost']
+
+
+class DeltaOptimum(NamedTuple):
+    """Result of :func:`optimal_delta`."""
+
+    delta: float             #: optimal delta (m); NaN if no delta in the bounds is feasible
+    gamma: float             #: cost at the optimum (m): max of gamma over the poses
+    scan_delta: np.ndarray   #: (n,) coarse scan grid (m)
+    scan_gamma: np.ndarray   #: (n,) cost on the grid (m), inf where infeasible
+
+
+def segment_cost(mech, poses, delta, redundant=True, homogenization='paper'):
+    """Return the max of gamma over ``poses`` (..., 3) at one delta; inf if any is infeasible."""
+    g = mech.gain(poses, delta, redundant=redundant, homogenization=homogenization)
+    g = np.asarray(g, dtype=float)
+    if g.size == 0:
+        raise ValueError('poses must hold at least one pose')
+    if not np.all(np.isfinite(g)):
+        return math.inf
+    return float(g.max())
+
+
+def optimal_delta(mech, poses, bounds: Optional[Tuple[float, float]] = None, redundant=True,
+                  homogenization='paper', scan=41, xatol=1e-6) -> DeltaOptimum:
+    """
+    Delta minimizing the largest gamma over ``poses`` (one prismatic actuator).
+
+    Parameters
+    ----------
+    mech : Mechanism
+        With exactly one prismatic actuator.
+    poses : array_like, shape (3,) or (n, 3)
+        The poses that must all be good at the chosen delta (m, m, rad).
+    bounds : (float, float), optional
+        Search interval (m); the actuator's stroke by default.
+    scan : int
+        Number of points of the coarse scan (>= 3) that brackets the Brent search.
+    xatol : float
+        Absolute tolerance on delta (m) of the Brent search.
+    redundant, homogenization
+        As in :meth:`Mechanism.gain`.
+
+    """
+    if mech.n_prismatic != 1:
+        raise ValueError(f'optimal_delta needs exactly one prismatic actuator, the mechanism '
+                         f'has {mech.n_prismatic}')
+    poses = np.asarray(poses, dtype=float)
+    if poses.shape[-1:] != (3,):
+        raise ValueError(f'poses must have shape (3,) or (n, 3), got shape {poses.shape}')
+    poses = poses.reshape(-1, 3)
+    lo, hi = mech.prismatic[0].stroke if bounds is None else bounds
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise ValueError(f'bounds must be a finite interval (min < max) in m, got {(lo, hi)!r}')
+    plo, phi_ = mech.prismatic[0].stroke
+    if lo < plo or hi > phi_:
+        raise ValueError(f'bounds {(lo, hi)!r} leave the stroke {mech.prismatic[0].stroke!r}')
+    if int(scan) < 3:
+        raise ValueError(f'scan must be >= 3, got {scan!r}')
+    grid = np.linspace(lo, hi, int(scan))
+    # one vectorized call for the whole scan: poses x grid
+    g = mech.gain(poses[None, :, :], grid[:, None], redundant=redundant,
+                  homogenization=homogenization)
+    g = np.where(np.isfinite(g), g, np.inf)
+    cost = g.max(axis=1)
+    best = int(np.argmin(cost))
+    if not math.isfinite(cost[best]):
+        return DeltaOptimum(math.nan, math.inf, grid, cost)
+    a = grid[max(best - 1, 0)]
+    b = grid[min(best + 1, grid.size - 1)]
+
+    def fun(d):
+        return segment_cost(mech, poses, d, redundant, homogenization)
+
+    res = minimize_scalar(fun, bounds=(a, b), method='bounded', options={'xatol': xatol})
+    if res.fun < cost[best]:
+        return DeltaOptimum(float(res.x), float(res.fun), grid, cost)
+    return DeltaOptimum(float(grid[best]), float(cost[best]), grid, cost)
