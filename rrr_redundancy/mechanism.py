@@ -53,6 +53,7 @@ import numpy as np
 
 __all__ = [
     'Evaluation',
+    'Indices',
     'Mechanism',
     'PrismaticActuator',
     'WorkspaceMap',
@@ -162,6 +163,15 @@ class Evaluation(NamedTuple):
     dphi: np.ndarray          #: (...) maximal rotational pose error (rad)
     type1: np.ndarray         #: (..., 3) bool, chain i stretched or folded
     type2: np.ndarray         #: (...) bool, |det A| <= type2_tol
+
+
+class Indices(NamedTuple):
+    """Accuracy indices of many poses; see :meth:`Mechanism.indices`."""
+
+    gamma: np.ndarray   #: (...) gain (m), NaN where unreachable, inf where type-2 singular
+    dxy: np.ndarray     #: (...) maximal translational pose error (m)
+    dphi: np.ndarray    #: (...) maximal rotational pose error (rad)
+    det_a: np.ndarray   #: (...) signed det A, NaN where unreachable
 
 
 class WorkspaceMap(NamedTuple):
@@ -746,7 +756,7 @@ class Mechanism:
         x, y, phi = (np.ravel(v) for v in (x, y, phi))
         deltas = [np.ravel(d) for d in deltas]
         n = x.size
-        nout = 2 if which == 'error' else 1
+        nout = {'error': 2, 'all': 4}.get(which, 1)
         outs = [np.empty(n) for _ in range(nout)]
         with np.errstate(all='ignore'):
             for a in range(0, n, self._CHUNK):
@@ -759,15 +769,35 @@ class Mechanism:
                     outs[0][sl] = np.where(ok, det, np.nan)
                     continue
                 w = self._weights(_ArrayNS, ch, redundant)
-                if which == 'gamma':
+                vals = ()
+                if which in ('gamma', 'all'):
                     vals = (self._gamma_raw(_ArrayNS, ch, cols, det, c, s, w, homogenization),)
-                else:
-                    vals = self._pose_error_raw(_ArrayNS, cols, det, w)
+                if which in ('error', 'all'):
+                    vals = vals + self._pose_error_raw(_ArrayNS, cols, det, w)
                 sing = ok & (np.abs(det) <= self.type2_tol)
                 for out, v in zip(outs, vals):
                     out[sl] = np.where(sing, np.inf, np.where(ok, v, np.nan))
+                if which == 'all':
+                    outs[3][sl] = np.where(ok, det, np.nan)
         outs = [o.reshape(shape) for o in outs]
+        if which == 'all':
+            return Indices(*outs)
         return outs[0] if nout == 1 else tuple(outs)
+
+    def indices(self, pose, delta=None, redundant=True, homogenization='paper') -> 'Indices':
+        """
+        Compute gamma, the maximal errors and det A of many poses in one pass.
+
+        Same inputs as :meth:`gain`; arrays of shape (...) even for one pose (the cheap path
+        for one pose is :meth:`evaluate`). See :class:`Indices`.
+        """
+        self._check_homogenization(homogenization)
+        if self._single(pose, delta) is not None:
+            pose = np.asarray(pose, dtype=float)[None]
+            delta = None if delta is None else np.asarray(delta, dtype=float)[None]
+            return Indices(*(v[0] for v in self._indices(pose, delta, 'all', redundant,
+                                                          homogenization)))
+        return self._indices(pose, delta, 'all', redundant, homogenization)
 
     def gain(self, pose, delta=None, redundant=True, homogenization='paper'):
         """

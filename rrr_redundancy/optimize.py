@@ -5,27 +5,67 @@ Optimization of the prismatic actuator position delta (eq. 8 of the paper).
 largest gamma among them, so that the worst pose of the segment is made as good as possible.
 The paper's optimizer is bounded golden-section search with parabolic interpolation (Brent's
 method, ``scipy.optimize.minimize_scalar(method="bounded")``), which is local: a coarse scan over
-the stroke picks the bracket first, so that a secondary minimum is not taken for the global one.
+the interval picks the bracket first, so that a secondary minimum is not taken for the global one.
 """
 
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Optional, Tuple
+from typing import Callable, NamedTuple, Optional, Tuple
 
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-__all__ = ['DeltaOptimum', 'optimal_delta', 'segment_cost']
+__all__ = ['DeltaOptimum', 'minimize_bracketed', 'optimal_delta', 'segment_cost']
 
 
 class DeltaOptimum(NamedTuple):
-    """Result of :func:`optimal_delta`."""
+    """Result of :func:`optimal_delta` and :func:`minimize_bracketed`."""
 
     delta: float             #: optimal delta (m); NaN if no delta in the bounds is feasible
     gamma: float             #: cost at the optimum (m): max of gamma over the poses
     scan_delta: np.ndarray   #: (n,) coarse scan grid (m)
     scan_gamma: np.ndarray   #: (n,) cost on the grid (m), inf where infeasible
+
+
+def minimize_bracketed(cost_many: Callable[[np.ndarray], np.ndarray],
+                       cost_one: Callable[[float], float], lo: float, hi: float, scan=41,
+                       xatol=1e-6) -> DeltaOptimum:
+    """
+    Minimize a 1-D cost on [lo, hi]: coarse scan, then bounded Brent around the best point.
+
+    Parameters
+    ----------
+    cost_many : callable
+        Vectorized cost: array (n,) of candidates -> array (n,) of costs (inf = infeasible).
+    cost_one : callable
+        The same cost for one candidate (float -> float).
+    lo, hi : float
+        The interval; ``lo == hi`` is allowed (a single feasible point).
+    scan : int
+        Points of the coarse scan (>= 3).
+    xatol : float
+        Absolute tolerance of the Brent search.
+
+    """
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+        raise ValueError(f'bounds must be a finite interval (min <= max), got {(lo, hi)!r}')
+    if int(scan) < 3:
+        raise ValueError(f'scan must be >= 3, got {scan!r}')
+    grid = np.linspace(lo, hi, int(scan)) if hi > lo else np.array([lo])
+    cost = np.asarray(cost_many(grid), dtype=float)
+    cost = np.where(np.isnan(cost), np.inf, cost)
+    best = int(np.argmin(cost))
+    if not math.isfinite(cost[best]):
+        return DeltaOptimum(math.nan, math.inf, grid, cost)
+    if grid.size == 1:
+        return DeltaOptimum(float(grid[0]), float(cost[0]), grid, cost)
+    a = grid[max(best - 1, 0)]
+    b = grid[min(best + 1, grid.size - 1)]
+    res = minimize_scalar(cost_one, bounds=(a, b), method='bounded', options={'xatol': xatol})
+    if math.isfinite(res.fun) and res.fun < cost[best]:
+        return DeltaOptimum(float(res.x), float(res.fun), grid, cost)
+    return DeltaOptimum(float(grid[best]), float(cost[best]), grid, cost)
 
 
 def segment_cost(mech, poses, delta, redundant=True, homogenization='paper'):
@@ -42,7 +82,7 @@ def segment_cost(mech, poses, delta, redundant=True, homogenization='paper'):
 def optimal_delta(mech, poses, bounds: Optional[Tuple[float, float]] = None, redundant=True,
                   homogenization='paper', scan=41, xatol=1e-6) -> DeltaOptimum:
     """
-    Delta minimizing the largest gamma over ``poses`` (one prismatic actuator).
+    Find the delta minimizing the largest gamma over ``poses`` (one prismatic actuator).
 
     Parameters
     ----------
@@ -52,12 +92,12 @@ def optimal_delta(mech, poses, bounds: Optional[Tuple[float, float]] = None, red
         The poses that must all be good at the chosen delta (m, m, rad).
     bounds : (float, float), optional
         Search interval (m); the actuator's stroke by default.
+    redundant, homogenization
+        As in :meth:`Mechanism.gain`.
     scan : int
         Number of points of the coarse scan (>= 3) that brackets the Brent search.
     xatol : float
         Absolute tolerance on delta (m) of the Brent search.
-    redundant, homogenization
-        As in :meth:`Mechanism.gain`.
 
     """
     if mech.n_prismatic != 1:
@@ -67,30 +107,17 @@ def optimal_delta(mech, poses, bounds: Optional[Tuple[float, float]] = None, red
     if poses.shape[-1:] != (3,):
         raise ValueError(f'poses must have shape (3,) or (n, 3), got shape {poses.shape}')
     poses = poses.reshape(-1, 3)
-    lo, hi = mech.prismatic[0].stroke if bounds is None else bounds
-    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise ValueError(f'bounds must be a finite interval (min < max) in m, got {(lo, hi)!r}')
-    plo, phi_ = mech.prismatic[0].stroke
-    if lo < plo or hi > phi_:
-        raise ValueError(f'bounds {(lo, hi)!r} leave the stroke {mech.prismatic[0].stroke!r}')
-    if int(scan) < 3:
-        raise ValueError(f'scan must be >= 3, got {scan!r}')
-    grid = np.linspace(lo, hi, int(scan))
-    # one vectorized call for the whole scan: poses x grid
-    g = mech.gain(poses[None, :, :], grid[:, None], redundant=redundant,
-                  homogenization=homogenization)
-    g = np.where(np.isfinite(g), g, np.inf)
-    cost = g.max(axis=1)
-    best = int(np.argmin(cost))
-    if not math.isfinite(cost[best]):
-        return DeltaOptimum(math.nan, math.inf, grid, cost)
-    a = grid[max(best - 1, 0)]
-    b = grid[min(best + 1, grid.size - 1)]
+    stroke = mech.prismatic[0].stroke
+    lo, hi = stroke if bounds is None else bounds
+    if lo < stroke[0] or hi > stroke[1]:
+        raise ValueError(f'bounds {(lo, hi)!r} leave the stroke {stroke!r}')
 
-    def fun(d):
+    def many(grid):
+        g = mech.gain(poses[None, :, :], grid[:, None], redundant=redundant,
+                      homogenization=homogenization)
+        return np.where(np.isfinite(g), g, np.inf).max(axis=1)
+
+    def one(d):
         return segment_cost(mech, poses, d, redundant, homogenization)
 
-    res = minimize_scalar(fun, bounds=(a, b), method='bounded', options={'xatol': xatol})
-    if res.fun < cost[best]:
-        return DeltaOptimum(float(res.x), float(res.fun), grid, cost)
-    return DeltaOptimum(float(grid[best]), float(cost[best]), grid, cost)
+    return minimize_bracketed(many, one, lo, hi, scan, xatol)
