@@ -18,8 +18,11 @@ mechanism:
     - [0.1, -0.057735026918962574]
   base_link_lengths: [0.6, 0.6, 0.6]      # l_i1, G_i -> M_i
   coupler_link_lengths: [0.6, 0.6, 0.6]   # l_i2, M_i -> P_i
-  # side of the directed line G_i -> P_i on which the elbow M_i lies ("left" = counter-clockwise)
-  working_mode: [left, left, left]
+  # side of the directed line G_i -> P_i on which the elbow M_i lies ("left" = counter-clockwise).
+  # All-right is the working mode of the paper's Fig. 1 as recovered by fitting the 3RRR column
+  # of Table II (docs/study.md: all-left misses it by about 10 %); Mechanism.paper() defaults
+  # to all-left, the API's documented default.
+  working_mode: [right, right, right]
   # active revolute joint errors: 0.025 deg each
   revolute_errors: [4.363323129985824e-04, 4.363323129985824e-04, 4.363323129985824e-04]
   # prismatic actuators (0 to 3, at most one per chain); delta is positive along the rail

@@ -17,6 +17,7 @@ import numpy as np
 
 from .mechanism import Mechanism
 from .optimize import optimal_delta
+from .paths import config_file
 
 #: (x m, y m, phi deg) sample poses: the base centroid and poses towards the singularity loci
 SAMPLE_POSES = (
@@ -87,14 +88,14 @@ def main(argv=None):
     """Print the report; returns the process exit code."""
     parser = argparse.ArgumentParser(prog='rrr-accuracy-report',
                                      description=__doc__.strip().split('\n')[0])
-    parser.add_argument('--mechanism', help='mechanism YAML (default: Table I of the paper)')
+    parser.add_argument('--mechanism', help='mechanism YAML (default: config/mechanism.yaml)')
     parser.add_argument('--grid', type=float, default=0.01,
                         help='workspace grid step in m (default 0.01)')
     args = parser.parse_args(argv)
     if not args.grid > 0.0:
         parser.error(f'--grid must be positive, got {args.grid}')
     t0 = time.perf_counter()
-    mech = Mechanism.from_yaml(args.mechanism) if args.mechanism else Mechanism.paper()
+    mech = Mechanism.from_yaml(args.mechanism or config_file('mechanism.yaml'))
     out = sys.stdout
     print('# Accuracy report: 3(P)RRR of Kotlarski et al. (ICRA 2010)\n', file=out)
     print(f'{mech!r}', file=out)

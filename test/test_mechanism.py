@@ -376,7 +376,7 @@ def test_mantella_peer_cross_check():
 
 def test_config_file_is_table_one():
     mech = Mechanism.from_yaml(ROOT / 'config' / 'mechanism.yaml')
-    assert mech.to_dict() == Mechanism.paper().to_dict()
+    assert mech.to_dict() == Mechanism.paper(working_mode=('right',) * 3).to_dict()
     assert Mechanism.from_dict(mech.to_dict()).to_dict() == mech.to_dict()
 
 
@@ -445,8 +445,8 @@ def test_bad_geometry_is_refused_with_the_field_and_value(tmp_path):
     bad.write_text(text.replace('alpha: 0.0', 'angle: 0.0'))
     with pytest.raises(ValueError, match=r"unknown key\(s\) \['angle'\] in prismatic\[0\]"):
         Mechanism.from_yaml(bad)
-    bad.write_text(text.replace('[left, left, left]', '[left, lfet, left]'))
-    with pytest.raises(ValueError, match=r"working_mode\[1\] .* got 'lfet'"):
+    bad.write_text(text.replace('[right, right, right]', '[right, rihgt, right]'))
+    with pytest.raises(ValueError, match=r"working_mode\[1\] .* got 'rihgt'"):
         Mechanism.from_yaml(bad)
     bad.write_text(text.replace('  base_link_lengths: [0.6, 0.6, 0.6]', ''))
     with pytest.raises(ValueError, match=r"missing mechanism key\(s\) \['base_link_lengths'\]"):
