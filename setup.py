@@ -33,6 +33,7 @@ setup(
     entry_points={
         'console_scripts': [
             'rrr-accuracy-report = rrr_redundancy.report:main',
+            'rrr-study = rrr_redundancy.study:main',
         ],
     },
 )

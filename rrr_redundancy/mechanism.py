@@ -795,8 +795,8 @@ class Mechanism:
         if self._single(pose, delta) is not None:
             pose = np.asarray(pose, dtype=float)[None]
             delta = None if delta is None else np.asarray(delta, dtype=float)[None]
-            return Indices(*(v[0] for v in self._indices(pose, delta, 'all', redundant,
-                                                          homogenization)))
+            many = self._indices(pose, delta, 'all', redundant, homogenization)
+            return Indices(*(v[0] for v in many))
         return self._indices(pose, delta, 'all', redundant, homogenization)
 
     def gain(self, pose, delta=None, redundant=True, homogenization='paper'):

@@ -56,7 +56,7 @@ from .trajectories import Trajectory
 __all__ = [
     'Plan', 'Problem', 'Reconfiguration', 'RunResult', 'STRATEGIES', 'SegmentPlan', 'Strategy',
     'StrategyError', 'StrategyOptions', 'Timeline', 'get_strategy', 'run', 'run_problem',
-    'simulate',
+    'simulate', 'verify_plan',
 ]
 
 
@@ -960,6 +960,27 @@ def simulate(problem: Problem, plan: Plan, redundant=True) -> Timeline:
     t, tm, pose, d, v, phase, segment = (np.concatenate(x) for x in zip(*parts))
     ind = problem.mech.indices(pose, d, redundant=redundant, homogenization=o.homogenization)
     return Timeline(t, tm, pose, d, v, ind.gamma, ind.det_a, ind.dxy, ind.dphi, phase, segment)
+
+
+def verify_plan(problem: Problem, plan: Plan) -> Timeline:
+    """
+    Simulate a plan and refuse it (StrategyError) unless it stays feasible all along.
+
+    Feasible: every sample reachable and ``sign * det A >= det_hard``, reconfigurations
+    included. The study reports unsafe plans as they are (a heuristic that runs into a
+    singularity shows an infinite error, as the paper's strategy 4 on t_II); anything that
+    commands the hardware must call this first. Returns the timeline.
+    """
+    tl = simulate(problem, plan)
+    with np.errstate(invalid='ignore'):
+        bad = ~(problem.sign * tl.det_a >= problem.options.det_hard)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise StrategyError(
+            f'{plan.strategy}: the plan leaves the feasible region at t = {tl.t[i]:.3f} s '
+            f'(segment {tl.segment[i]}, {tl.phase[i]}, delta = {tl.delta[i]:.4f} m, det A = '
+            f'{tl.det_a[i]:.4g}, hard limit {problem.options.det_hard}); refused')
+    return tl
 
 
 def crosses_singularity(timeline: Timeline, type2_tol: float) -> bool:

@@ -8,7 +8,7 @@ import pytest
 from rrr_redundancy.actuator import DeltaActuator
 from rrr_redundancy.mechanism import Mechanism
 from rrr_redundancy.strategies import (get_strategy, Problem, run, STRATEGIES, StrategyError,
-                                       StrategyOptions)
+                                       StrategyOptions, verify_plan)
 from rrr_redundancy.trajectories import polygon
 
 RIGHT = ('right',) * 3
@@ -241,3 +241,16 @@ def test_options_are_validated():
     with pytest.raises(ValueError, match='options.initial_delta = 0.7 m is outside'):
         Problem(MECH, CENTRAL, options=dataclasses.replace(StrategyOptions(),
                                                            initial_delta=0.7))
+
+
+def test_verify_plan_refuses_a_heuristic_that_runs_into_a_singularity():
+    # the reconstructed t_III at -40 deg: the paper-style tracker crosses a type-2 singularity
+    tri = polygon([(0.75407, -0.05353), (0.45599, -0.04936), (0.5664, 0.17321)],
+                  math.radians(-40.0), 1.5)
+    problem = Problem(MECH, tri)
+    tracking = get_strategy('continuous').plan(problem)
+    assert run(MECH, tri, 'continuous').singular
+    with pytest.raises(StrategyError, match='leaves the feasible region'):
+        verify_plan(problem, tracking)
+    tl = verify_plan(problem, get_strategy('discrete').plan(problem))
+    assert np.all(np.abs(tl.det_a) >= problem.options.det_hard)
