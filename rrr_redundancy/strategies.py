@@ -923,7 +923,15 @@ class RunResult(NamedTuple):
             'min_abs_det_a': self.min_abs_det_a, 'singular': self.singular,
             'deltas': self.deltas, 'phis_deg': self.phis_deg,
             'initial_delta': self.initial_delta, 'notes': list(self.notes),
+            'max_gamma_mm': self.max_gamma_mm,
         }
+
+    @property
+    def max_gamma_mm(self) -> float:
+        """Return the largest gamma of the run (mm), the criterion itself; inf if singular."""
+        if self.singular:
+            return math.inf
+        return float(np.max(self.timeline.gamma)) * 1e3
 
 
 def simulate(problem: Problem, plan: Plan, redundant=True) -> Timeline:

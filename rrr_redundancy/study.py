@@ -227,6 +227,41 @@ def paper_comparison_table(records) -> str:
     return '\n'.join(lines)
 
 
+def eta_differences(records):
+    """
+    Return per paper strategy column the mean and max |eta ours - eta paper| (points).
+
+    Over the 16 finite cells (t_II at -40 deg, where the paper gives absolute values, is
+    compared separately in the tables). A refused or singular run counts as missing.
+    """
+    rec = _lookup(records)
+    out = {}
+    for n, s in enumerate(PAPER_STRATEGIES):
+        diffs, missing = [], 0
+        for (name, phi), (base_p, etas) in PAPER_TABLE.items():
+            if math.isinf(base_p[0]):
+                continue
+            r = rec.get((name, phi, s))
+            for k, key in enumerate(('dxy', 'dphi')):
+                ours = None if r is None else r.get(f'eta_{key}_pct')
+                if ours is None or (isinstance(ours, float) and not math.isfinite(ours)):
+                    missing += 1
+                else:
+                    diffs.append(abs(ours - etas[n][k]))
+        out[s] = (float(np.mean(diffs)) if diffs else math.nan,
+                  float(np.max(diffs)) if diffs else math.nan, missing)
+    return out
+
+
+def eta_difference_table(records) -> str:
+    """Return :func:`eta_differences` as Markdown."""
+    lines = ['| paper column | strategy | mean abs eta difference [points] | max [points] | '
+             'cells missing (singular or refused) |', '|---:|---|---:|---:|---:|']
+    for n, (s, (mean, mx, miss)) in enumerate(eta_differences(records).items()):
+        lines.append(f'| {n + 1} | {s} | {mean:.1f} | {mx:.1f} | {miss} |')
+    return '\n'.join(lines)
+
+
 def switches_table(records, strategies=STUDY_STRATEGIES) -> str:
     """Return switches, reconfiguration time and min |det A| per run."""
     head = ['trajectory', 'phi [deg]', 'strategy', 'switches', 'reconf. time [s]',
@@ -246,6 +281,23 @@ def switches_table(records, strategies=STUDY_STRATEGIES) -> str:
     return '\n'.join(lines)
 
 
+def gamma_table(records, strategies=STUDY_STRATEGIES) -> str:
+    """Return the criterion itself: the largest gamma of each run (mm)."""
+    rec = _lookup(records)
+    head = ['trajectory', 'phi [deg]'] + list(strategies)
+    lines = ['| ' + ' | '.join(head) + ' |', '|---|---:|' + '---:|' * len(strategies)]
+    names = sorted({r['trajectory'] for r in records}, key=lambda n: (len(n), n))
+    for name in names:
+        for phi in PHIS_DEG:
+            cells = [name, f'{phi:+.0f}']
+            for s in strategies:
+                r = rec.get((name, phi, s))
+                cells.append('refused' if r is None or r.get('refused') else
+                             _fmt(r.get('max_gamma_mm'), 3))
+            lines.append('| ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
+
+
 def write_outputs(out: pathlib.Path, records):
     """Write table.json, table.csv and table.md into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
@@ -256,7 +308,7 @@ def write_outputs(out: pathlib.Path, records):
         return v
     with open(out / 'table.json', 'w', encoding='utf-8') as fh:
         json.dump([{k: clean(v) for k, v in r.items()} for r in records], fh, indent=1)
-    keys = list(JSON_KEYS) + ['initial_delta', 'phis_deg', 'refused']
+    keys = list(JSON_KEYS) + ['max_gamma_mm', 'initial_delta', 'phis_deg', 'refused']
     with open(out / 'table.csv', 'w', newline='', encoding='utf-8') as fh:
         w = csv.DictWriter(fh, fieldnames=keys, extrasaction='ignore')
         w.writeheader()
@@ -269,7 +321,9 @@ def write_outputs(out: pathlib.Path, records):
     with open(out / 'table.md', 'w', encoding='utf-8') as fh:
         fh.write('## Table II analogue (eta in %; absolute mm/deg in parentheses)\n\n')
         fh.write(markdown_table(records) + '\n\n## Beside the paper\n\n')
-        fh.write(paper_comparison_table(records) + '\n\n## Switches\n\n')
+        fh.write(paper_comparison_table(records) + '\n\n')
+        fh.write(eta_difference_table(records) + '\n\n## Largest gamma of each run [mm]\n\n')
+        fh.write(gamma_table(records) + '\n\n## Switches\n\n')
         fh.write(switches_table(records) + '\n')
 
 
@@ -281,7 +335,9 @@ def _cmd_run(args) -> int:
     n = len(args.trajectory) * (len(PHIS_DEG) * len(STUDY_STRATEGIES) + 1)
     progress = Progress(n, 'rrr-study')
     t0 = time.perf_counter()
-    records, results = run_study(mech, tpath, names=args.trajectory, progress=progress)
+    options = StrategyOptions(homogenization=args.homogenization)
+    records, results = run_study(mech, tpath, names=args.trajectory, progress=progress,
+                                 options=options)
     t_study = time.perf_counter() - t0
     out = pathlib.Path(args.out)
     write_outputs(out, records)
@@ -292,6 +348,8 @@ def _cmd_run(args) -> int:
     print(f'trajectories: {tpath} (reconstructions, see docs/study.md)\n')
     print('## Table II analogue (eta in %; absolute mm/deg in parentheses)\n')
     print(markdown_table(records))
+    print('\n## Against the paper: eta differences per strategy column\n')
+    print(eta_difference_table(records))
     print('\n## Orientation variant (Fig. 5; eta against the 3RRR at phi = 0)\n')
     for r in records:
         if r['strategy'] == 'discrete_orientation' and not r.get('refused'):
@@ -354,6 +412,8 @@ def main(argv=None) -> int:
     parser.add_argument('--trajectory', nargs='+', default=list(TRAJECTORIES),
                         help='trajectory names (default: t_I t_II t_III)')
     parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
+    parser.add_argument('--homogenization', choices=['paper', 'rigid'], default='paper',
+                        help='reading of eq. 7 (default: as printed)')
     rec = sub.add_parser('reconstruct', help='refit the triangles to the 3RRR column')
     rec.add_argument('--trajectory', nargs='+', default=list(TRAJECTORIES))
     rec.add_argument('--working-mode', nargs='+', default=['right'], choices=['left', 'right'])
