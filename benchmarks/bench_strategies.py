@@ -22,8 +22,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
 from rrr_redundancy import study  # noqa: E402
+from rrr_redundancy.config import config_file  # noqa: E402
 from rrr_redundancy.mechanism import Mechanism  # noqa: E402
-from rrr_redundancy.paths import config_file  # noqa: E402
 from rrr_redundancy.strategies import get_strategy, Problem, STRATEGIES  # noqa: E402
 from rrr_redundancy.trajectories import load_trajectories  # noqa: E402
 

@@ -319,12 +319,8 @@ class Mechanism:
     @classmethod
     def from_yaml(cls, path) -> 'Mechanism':
         """Read ``config/mechanism.yaml`` (or a file in the same format)."""
-        import yaml
-        with open(path, encoding='utf-8') as fh:
-            try:
-                data = yaml.safe_load(fh)
-            except yaml.YAMLError as exc:
-                raise ValueError(f'{path}: not valid YAML: {exc}') from None
+        from .config import read_yaml
+        data = read_yaml(path)
         try:
             return cls.from_dict(data)
         except ValueError as exc:
@@ -505,6 +501,15 @@ class Mechanism:
         phi = np.broadcast_to(pose[..., 2], shape)
         return x, y, phi, deltas
 
+    def _inputs(self, pose, delta):
+        """Return ``(single, ns, x, y, cos phi, sin phi, deltas)`` for the kernels."""
+        single = self._single(pose, delta)
+        if single is not None:
+            x, y, phi, deltas = single
+            return True, _FloatNS, x, y, math.cos(phi), math.sin(phi), deltas
+        x, y, phi, deltas = self._arrays(pose, delta)
+        return False, _ArrayNS, x, y, np.cos(phi), np.sin(phi), deltas
+
     @staticmethod
     def _check_homogenization(homogenization):
         if homogenization not in _HOMOGENIZATIONS:
@@ -652,16 +657,11 @@ class Mechanism:
             Whether each chain can close.
 
         """
-        single = self._single(pose, delta)
-        if single is not None:
-            x, y, phi, deltas = single
-            ch = self._chains(_FloatNS, x, y, math.cos(phi), math.sin(phi), deltas)
-            theta = np.array([math.atan2(t[5], t[4]) for t in ch])
-            return theta, ~np.isnan(theta)
-        x, y, phi, deltas = self._arrays(pose, delta)
+        single, ns, x, y, c, s, deltas = self._inputs(pose, delta)
         with np.errstate(all='ignore'):
-            ch = self._chains(_ArrayNS, x, y, np.cos(phi), np.sin(phi), deltas)
-            theta = np.stack([np.arctan2(t[5], t[4]) for t in ch], axis=-1)
+            ch = self._chains(ns, x, y, c, s, deltas)
+            theta = [ns.atan2(t[5], t[4]) for t in ch]
+        theta = np.array(theta) if single else np.stack(theta, axis=-1)
         return theta, ~np.isnan(theta)
 
     def evaluate(self, pose, delta=None, redundant=True, homogenization='paper',
@@ -835,13 +835,7 @@ class Mechanism:
         A = df/dx with x = (x, y, phi); B = df/dtheta with theta = (theta_1..3, delta_1..k).
         NaN where a chain cannot close.
         """
-        single = self._single(pose, delta)
-        if single is not None:
-            x, y, phi, deltas = single
-            ns, c, s = _FloatNS, math.cos(phi), math.sin(phi)
-        else:
-            x, y, phi, deltas = self._arrays(pose, delta)
-            ns, c, s = _ArrayNS, np.cos(phi), np.sin(phi)
+        single, ns, x, y, c, s, deltas = self._inputs(pose, delta)
         k = self.n_prismatic
         with np.errstate(all='ignore'):
             ch = self._chains(ns, x, y, c, s, deltas)
@@ -851,7 +845,7 @@ class Mechanism:
                 b[i][i] = t[6]
                 for j, ux, uy, _ in self._carried[i]:
                     b[i][3 + j] = -2.0 * (t[2] * ux + t[3] * uy)
-        if single is not None:
+        if single:
             return np.array(a), np.array(b)
         shape = np.shape(x)
         return _stack_matrix(a, shape), _stack_matrix(b, shape)
@@ -862,18 +856,12 @@ class Mechanism:
 
         NaN where unreachable, inf/NaN entries where det A = 0.
         """
-        single = self._single(pose, delta)
-        if single is not None:
-            x, y, phi, deltas = single
-            ns, c, s = _FloatNS, math.cos(phi), math.sin(phi)
-        else:
-            x, y, phi, deltas = self._arrays(pose, delta)
-            ns, c, s = _ArrayNS, np.cos(phi), np.sin(phi)
+        single, ns, x, y, c, s, deltas = self._inputs(pose, delta)
         with np.errstate(all='ignore'):
             ch = self._chains(ns, x, y, c, s, deltas)
             cols, det = self._adjugate(ch)
             jac = self._jacobian_raw(ns, ch, cols, det, redundant)
-        if single is not None:
+        if single:
             return np.array(jac)
         return _stack_matrix(jac, np.shape(x))
 
@@ -1157,32 +1145,20 @@ _PRISMATIC_KEYS = {'chain', 'alpha', 'stroke', 'error'}
 
 
 def _parse_mechanism_dict(data) -> dict:
+    from .config import check_keys
+
     if isinstance(data, dict) and set(data) == {'mechanism'}:
         data = data['mechanism']
-    if not isinstance(data, dict):
-        raise ValueError(f'mechanism description must be a mapping, got {type(data).__name__}')
-    unknown = sorted(set(data) - _MECH_KEYS)
-    if unknown:
-        raise ValueError(f'unknown mechanism key(s) {unknown}; allowed: {sorted(_MECH_KEYS)}')
     required = _MECH_KEYS - {'homogenization_points', 'type2_tol', 'prismatic',
                              'revolute_errors', 'working_mode'}
-    missing = sorted(required - set(data))
-    if missing:
-        raise ValueError(f'missing mechanism key(s) {missing}')
+    check_keys('mechanism', data, _MECH_KEYS, required)
     kwargs = dict(data)
     pris = kwargs.pop('prismatic', None) or []
     if not isinstance(pris, list):
         raise ValueError(f'prismatic must be a list of actuators, got {pris!r}')
     actuators = []
     for n, entry in enumerate(pris):
-        if not isinstance(entry, dict):
-            raise ValueError(f'prismatic[{n}] must be a mapping, got {entry!r}')
-        unknown = sorted(set(entry) - _PRISMATIC_KEYS)
-        if unknown:
-            raise ValueError(f'unknown key(s) {unknown} in prismatic[{n}]; allowed: '
-                             f'{sorted(_PRISMATIC_KEYS)}')
-        if 'chain' not in entry:
-            raise ValueError(f'prismatic[{n}] is missing the key "chain"')
+        check_keys(f'prismatic[{n}]', entry, _PRISMATIC_KEYS, ('chain',))
         try:
             actuators.append(PrismaticActuator(**entry))
         except ValueError as exc:

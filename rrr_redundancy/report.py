@@ -15,9 +15,9 @@ import time
 
 import numpy as np
 
+from .config import config_file
 from .mechanism import Mechanism
 from .optimize import optimal_delta
-from .paths import config_file
 
 #: (x m, y m, phi deg) sample poses: the base centroid and poses towards the singularity loci
 SAMPLE_POSES = (

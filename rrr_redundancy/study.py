@@ -23,8 +23,8 @@ from typing import List, Optional
 
 import numpy as np
 
+from .config import config_file
 from .mechanism import Mechanism
-from .paths import config_file
 from .strategies import Problem, run_problem, StrategyError, StrategyOptions
 from .trajectories import load_trajectories
 

@@ -256,26 +256,15 @@ def load_trajectories(path, phi: Optional[float] = None, duration: Optional[floa
     ``time_quantum`` (s) and ``description``. ``phi`` and ``duration`` given here override the
     file (the study runs every trajectory at several orientations).
     """
-    import yaml
-    with open(path, encoding='utf-8') as fh:
-        try:
-            data = yaml.safe_load(fh)
-        except yaml.YAMLError as exc:
-            raise ValueError(f'{path}: not valid YAML: {exc}') from None
+    from .config import check_keys, read_yaml
+    data = read_yaml(path)
     if not isinstance(data, dict) or not isinstance(data.get('trajectories'), dict):
         raise ValueError(f'{path}: expected a mapping "trajectories: {{name: {{...}}}}"')
     out = {}
     for name, entry in data['trajectories'].items():
         if names is not None and name not in names:
             continue
-        if not isinstance(entry, dict):
-            raise ValueError(f'{path}: trajectory {name!r} must be a mapping, got {entry!r}')
-        unknown = sorted(set(entry) - _TRAJ_KEYS)
-        if unknown:
-            raise ValueError(f'{path}: trajectory {name!r}: unknown key(s) {unknown}; allowed: '
-                             f'{sorted(_TRAJ_KEYS)}')
-        if 'vertices' not in entry:
-            raise ValueError(f'{path}: trajectory {name!r} is missing the key "vertices"')
+        check_keys(f'{path}: trajectory {name!r}', entry, _TRAJ_KEYS, ('vertices',))
         try:
             out[name] = polygon(
                 entry['vertices'], entry.get('phi', 0.0) if phi is None else phi,

@@ -440,16 +440,16 @@ def test_bad_geometry_is_refused_with_the_field_and_value(tmp_path):
     text = (ROOT / 'config' / 'mechanism.yaml').read_text()
     bad = tmp_path / 'bad.yaml'
     bad.write_text(text.replace('type2_tol:', 'type2_tolerance:'))
-    with pytest.raises(ValueError, match=r"unknown mechanism key\(s\) \['type2_tolerance'\]"):
+    with pytest.raises(ValueError, match=r"mechanism: unknown key\(s\) \['type2_tolerance'\]"):
         Mechanism.from_yaml(bad)
     bad.write_text(text.replace('alpha: 0.0', 'angle: 0.0'))
-    with pytest.raises(ValueError, match=r"unknown key\(s\) \['angle'\] in prismatic\[0\]"):
+    with pytest.raises(ValueError, match=r"prismatic\[0\]: unknown key\(s\) \['angle'\]"):
         Mechanism.from_yaml(bad)
     bad.write_text(text.replace('[right, right, right]', '[right, rihgt, right]'))
     with pytest.raises(ValueError, match=r"working_mode\[1\] .* got 'rihgt'"):
         Mechanism.from_yaml(bad)
     bad.write_text(text.replace('  base_link_lengths: [0.6, 0.6, 0.6]', ''))
-    with pytest.raises(ValueError, match=r"missing mechanism key\(s\) \['base_link_lengths'\]"):
+    with pytest.raises(ValueError, match=r"mechanism: missing key\(s\) \['base_link_lengths'\]"):
         Mechanism.from_yaml(bad)
     bad.write_text(text.replace('error: 4.0e-05', 'error: fourty'))
     with pytest.raises(ValueError, match=r'prismatic\[0\]: prismatic.error must be a finite '

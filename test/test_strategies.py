@@ -63,7 +63,7 @@ def test_trajectory_yaml_errors_name_the_key(tmp_path):
     with pytest.raises(ValueError, match=r"trajectory 'a': unknown key\(s\) \['speed'\]"):
         load_trajectories(p)
     p.write_text('trajectories:\n  a: {phi: 0.0}\n')
-    with pytest.raises(ValueError, match='missing the key "vertices"'):
+    with pytest.raises(ValueError, match=r"trajectory 'a': missing key\(s\) \['vertices'\]"):
         load_trajectories(p)
     p.write_text('trajectories:\n  a: {vertices: [[0, 0], [1, 0], [0, 1]], duration: fast}\n')
     with pytest.raises(ValueError, match='duration must be a number'):

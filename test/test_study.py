@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 from rrr_redundancy import reconstruct, study
+from rrr_redundancy.config import config_file
 from rrr_redundancy.mechanism import Mechanism
-from rrr_redundancy.paths import config_file
 from rrr_redundancy.trajectories import load_trajectories
 
 TRAJ = load_trajectories(config_file('trajectories.yaml'))

@@ -1,4 +1,4 @@
-"""Where the package's configuration files are: the source tree, or the installed share dir."""
+"""Configuration files: where they are, reading them, and checking their keys."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import os
 import pathlib
 import sys
 
-__all__ = ['config_file']
+__all__ = ['check_keys', 'config_file', 'read_yaml']
 
 
 def config_file(name: str) -> pathlib.Path:
@@ -30,3 +30,25 @@ def config_file(name: str) -> pathlib.Path:
             return path
     raise FileNotFoundError(f'config/{name} not found; tried: '
                             f'{os.pathsep.join(str(p) for p in tried)}')
+
+
+def read_yaml(path):
+    """Return the content of a YAML file; ValueError naming the file if it is not valid YAML."""
+    import yaml
+    with open(path, encoding='utf-8') as fh:
+        try:
+            return yaml.safe_load(fh)
+        except yaml.YAMLError as exc:
+            raise ValueError(f'{path}: not valid YAML: {exc}') from None
+
+
+def check_keys(where: str, entry, allowed, required=()):
+    """Raise ValueError unless ``entry`` is a mapping of ``allowed`` keys with the ``required``."""
+    if not isinstance(entry, dict):
+        raise ValueError(f'{where} must be a mapping, got {entry!r}')
+    unknown = sorted(set(entry) - set(allowed))
+    if unknown:
+        raise ValueError(f'{where}: unknown key(s) {unknown}; allowed: {sorted(allowed)}')
+    missing = sorted(set(required) - set(entry))
+    if missing:
+        raise ValueError(f'{where}: missing key(s) {missing}')
