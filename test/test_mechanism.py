@@ -4,6 +4,7 @@ import math
 import pathlib
 import warnings
 
+from hypothesis import assume, given, settings, strategies as st
 import numpy as np
 import pytest
 from rrr_redundancy.mechanism import Mechanism, PrismaticActuator
@@ -458,3 +459,20 @@ def test_bad_geometry_is_refused_with_the_field_and_value(tmp_path):
     bad.write_text('mechanism: [1, 2')
     with pytest.raises(ValueError, match='not valid YAML'):
         Mechanism.from_yaml(bad)
+
+
+@settings(max_examples=200, deadline=None)
+@given(x=st.floats(0.1, 1.1), y=st.floats(-0.1, 1.0), phi=st.floats(-1.0, 1.0),
+       delta=st.floats(-0.5, 0.5), mode=st.sampled_from(MODES))
+def test_property_inverse_then_forward_kinematics_returns_the_pose(x, y, phi, delta, mode):
+    mech = Mechanism.paper(working_mode=mode)
+    pose = np.array([x, y, phi])
+    ev = mech.evaluate(pose, delta)
+    assume(ev.reachable and abs(ev.det_a) > 0.02)
+    # the cheap single-pose path and the vectorized one agree
+    batch = mech.evaluate(pose[None], delta)
+    assert batch.gamma[0] == pytest.approx(ev.gamma, rel=1e-12)
+    np.testing.assert_allclose(constraints(mech, pose, ev.theta, delta), 0.0, atol=1e-12)
+    assert np.isfinite(ev.gamma) and ev.gamma > 0
+    back = mech.forward_kinematics(ev.theta, delta, guess=pose + 1e-3)
+    np.testing.assert_allclose(back, pose, atol=1e-9)
