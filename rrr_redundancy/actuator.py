@@ -91,18 +91,25 @@ class DeltaActuator:
     error: float = 40e-6
 
     def __post_init__(self):
-        lo, hi = (float(v) for v in self.stroke)
+        try:
+            lo, hi = (float(v) for v in self.stroke)
+        except (TypeError, ValueError):
+            raise ValueError(f'actuator.stroke must be (min, max) in m, got '
+                             f'{self.stroke!r}') from None
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise ValueError(f'actuator.stroke must be a finite interval (min < max) in m, got '
                              f'{self.stroke!r}')
         object.__setattr__(self, 'stroke', (lo, hi))
         for name in ('v_max', 'a_max'):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                    and v > 0.0):
                 raise ValueError(f'actuator.{name} must be a positive number, got {v!r}')
             object.__setattr__(self, name, float(v))
-        if not (math.isfinite(self.error) and self.error >= 0.0):
-            raise ValueError(f'actuator.error must be >= 0 m, got {self.error!r}')
+        e = self.error
+        if not (isinstance(e, (int, float)) and not isinstance(e, bool) and math.isfinite(e)
+                and e >= 0.0):
+            raise ValueError(f'actuator.error must be a number >= 0 (m), got {e!r}')
 
     @classmethod
     def for_mechanism(cls, mech, v_max=3.0, a_max=15.0) -> 'DeltaActuator':

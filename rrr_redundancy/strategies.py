@@ -113,30 +113,59 @@ class StrategyOptions:
     homogenization: str = 'paper'
 
     def __post_init__(self):
+        def number(v):
+            return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
         for name in ('det_min', 'gamma_max', 'det_hard', 'switch_tol', 'dt', 'lattice_dt',
                      'phi_v_max', 'phi_a_max'):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.0):
+            if not (number(v) and v >= 0.0):
                 raise ValueError(f'options.{name} must be a finite number >= 0, got {v!r}')
+        if not number(self.initial_delta):
+            raise ValueError(f'options.initial_delta must be a finite number (m), got '
+                             f'{self.initial_delta!r}')
+        try:
+            lo, hi = (float(v) for v in self.phi_bounds)
+        except (TypeError, ValueError):
+            raise ValueError(f'options.phi_bounds must be (min, max) in rad, got '
+                             f'{self.phi_bounds!r}') from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(f'options.phi_bounds must be an interval, got {self.phi_bounds!r}')
         for name in ('dt', 'lattice_dt', 'phi_v_max', 'phi_a_max'):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f'options.{name} must be positive, got {getattr(self, name)!r}')
         for name, low in (('samples_per_segment', 2), ('scan', 3)):
             v = getattr(self, name)
-            if not isinstance(v, int) or v < low:
+            if not isinstance(v, int) or isinstance(v, bool) or v < low:
                 raise ValueError(f'options.{name} must be an integer >= {low}, got {v!r}')
-        if not math.isfinite(self.initial_delta):
-            raise ValueError(f'options.initial_delta must be finite, got {self.initial_delta!r}')
         if self.homogenization not in ('paper', 'rigid'):
             raise ValueError(f'options.homogenization must be "paper" or "rigid", got '
                              f'{self.homogenization!r}')
-        lo, hi = self.phi_bounds
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise ValueError(f'options.phi_bounds must be an interval, got {self.phi_bounds!r}')
+
+
+def _common_profile(d0, d1, p0, p1, v_max, a_max, phi_v_max, phi_a_max) -> RestToRestMove:
+    """
+    Return the normalized rest-to-rest move s: 0 -> 1 shared by delta and phi.
+
+    Both follow ``x0 + s(t) (x1 - x0)``, so the held-pose move is the straight segment in
+    (delta, phi) that the safety check samples; the limits of s are the tightest of the two
+    axes (``v_max / |d1 - d0|`` and so on), so neither axis exceeds its own limits.
+    """
+    dd, dp = abs(d1 - d0), abs(p1 - p0)
+    v = min(v_max / dd if dd > 0 else math.inf, phi_v_max / dp if dp > 0 else math.inf)
+    a = min(a_max / dd if dd > 0 else math.inf, phi_a_max / dp if dp > 0 else math.inf)
+    if not math.isfinite(v):
+        v = a = 1.0                       # nothing moves: duration 0
+        return RestToRestMove(0.0, 0.0, v, a)
+    return RestToRestMove(0.0, 1.0, v, a)
 
 
 class Reconfiguration(NamedTuple):
-    """A rest-to-rest move of delta (and possibly phi) at a vertex, the position held."""
+    """
+    A rest-to-rest move of delta (and possibly phi) at a vertex, the position held.
+
+    delta and phi move together along the straight segment between their end values, on one
+    time-optimal profile within both axes' limits (:func:`_common_profile`).
+    """
 
     vertex: int
     position: Tuple[float, float]   #: held x, y (m)
@@ -153,11 +182,14 @@ class Reconfiguration(NamedTuple):
 
     def at(self, t):
         """Return (delta, delta velocity, phi) at times ``t`` (s) from its start."""
-        dm = RestToRestMove(self.delta_from, self.delta_to, self.v_max, self.a_max)
-        pm = RestToRestMove(self.phi_from, self.phi_to, self.phi_v_max, self.phi_a_max)
-        d, v, _ = dm.at(t)
-        p, _, _ = pm.at(t)
-        return d, v, p
+        prof = _common_profile(self.delta_from, self.delta_to, self.phi_from, self.phi_to,
+                               self.v_max, self.a_max, self.phi_v_max, self.phi_a_max)
+        sv, ds, _ = prof.at(t)
+        if prof.end == 0.0:
+            sv = np.ones_like(np.asarray(t, dtype=float))
+        dd = self.delta_to - self.delta_from
+        return (self.delta_from + sv * dd, ds * dd,
+                self.phi_from + sv * (self.phi_to - self.phi_from))
 
 
 class SegmentPlan(NamedTuple):
@@ -316,8 +348,8 @@ class Problem:
                                 f'workspace at the held pose; refused')
         a = self.actuator
         o = self.options
-        dur = max(RestToRestMove(d0, d1, a.v_max, a.a_max).duration,
-                  RestToRestMove(phi0, phi1, o.phi_v_max, o.phi_a_max).duration)
+        dur = _common_profile(d0, d1, phi0, phi1, a.v_max, a.a_max, o.phi_v_max,
+                              o.phi_a_max).duration
         return Reconfiguration(k, xy, float(d0), float(d1), float(phi0), float(phi1), dur,
                                bool(initial), a.v_max, a.a_max, o.phi_v_max, o.phi_a_max)
 
@@ -371,6 +403,30 @@ def _start(problem, start_segment, current_delta):
     return d
 
 
+def _walk(problem, name, start_segment, delta, choose, notes) -> Plan:
+    """
+    Plan constant-delta segments: ``choose(k, delta)`` gives the delta of segment k.
+
+    A reconfiguration is planned at the start vertex of a segment whose delta differs from
+    the current one by more than ``switch_tol``, or whose orientation differs from the one
+    before it (the position is held while phi turns); each is checked for safety.
+    """
+    traj = problem.trajectory
+    phi = traj.segments[max(start_segment - 1, 0)].phi
+    segs = []
+    for seg in traj.segments[start_segment:]:
+        k = seg.index
+        target = choose(k, delta)
+        rec = None
+        if abs(target - delta) > problem.options.switch_tol or seg.phi != phi:
+            rec = problem.reconfiguration(k, delta, target, phi, seg.phi,
+                                          k == start_segment and start_segment == 0)
+            delta = target
+        phi = seg.phi
+        segs.append(_constant_segment(k, seg.phi, delta, seg.duration, rec))
+    return Plan(name, segs, notes)
+
+
 class NoRedundancy(Strategy):
     """The 3RRR: delta locked at 0 and its error not counted."""
 
@@ -380,14 +436,7 @@ class NoRedundancy(Strategy):
     def plan(self, problem, start_segment=0, current_delta=None):
         """Keep delta at 0 (one reconfiguration to 0 first if it is elsewhere)."""
         d = _start(problem, start_segment, current_delta)
-        segs = []
-        for seg in problem.trajectory.segments[start_segment:]:
-            rec = None
-            if seg.index == start_segment and abs(d) > problem.options.switch_tol:
-                rec = problem.reconfiguration(seg.index, d, 0.0, seg.phi, seg.phi,
-                                              start_segment == 0)
-            segs.append(_constant_segment(seg.index, seg.phi, 0.0, seg.duration, rec))
-        return Plan(self.name, segs, [])
+        return _walk(problem, self.name, start_segment, d, lambda k, cur: 0.0, [])
 
 
 class _DiscreteBase(Strategy):
@@ -400,19 +449,11 @@ class _DiscreteBase(Strategy):
         """Walk the vertices, choosing the delta of each upcoming segment."""
         d = _start(problem, start_segment, current_delta)
         notes = []
-        segs = []
-        for seg in problem.trajectory.segments[start_segment:]:
-            k = seg.index
-            pose = problem.trajectory.vertex_pose(k)
-            lo, hi = problem.safe_interval(pose, d)
-            target = self._choose(problem, k, d, lo, hi, notes)
-            rec = None
-            if abs(target - d) > problem.options.switch_tol:
-                rec = problem.reconfiguration(k, d, target, seg.phi, seg.phi,
-                                              k == start_segment and start_segment == 0)
-                d = target
-            segs.append(_constant_segment(k, seg.phi, d, seg.duration, rec))
-        return Plan(self.name, segs, notes)
+
+        def choose(k, current):
+            lo, hi = problem.safe_interval(problem.trajectory.vertex_pose(k), current)
+            return self._choose(problem, k, current, lo, hi, notes)
+        return _walk(problem, self.name, start_segment, d, choose, notes)
 
     @staticmethod
     def _best(problem, k, lo, hi, notes):
@@ -445,14 +486,7 @@ class SingleOptimization(_DiscreteBase):
                                  lambda x: problem.cost(poses, x), lo, hi, problem.options.scan)
         if not math.isfinite(opt.gamma):
             raise StrategyError('single: no delta keeps the whole trajectory feasible; refused')
-        segs = []
-        for seg in traj.segments[start_segment:]:
-            rec = None
-            if seg.index == start_segment and abs(opt.delta - d) > problem.options.switch_tol:
-                rec = problem.reconfiguration(seg.index, d, opt.delta, seg.phi, seg.phi,
-                                              start_segment == 0)
-            segs.append(_constant_segment(seg.index, seg.phi, opt.delta, seg.duration, rec))
-        return Plan(self.name, segs, [])
+        return _walk(problem, self.name, start_segment, d, lambda k, cur: opt.delta, [])
 
 
 class DiscreteOptimization(_DiscreteBase):
@@ -554,6 +588,10 @@ class _Lattice:
         traj = problem.trajectory
         act = problem.actuator
         dt = problem.options.lattice_dt
+        if len(np.unique(traj.phi[start_segment:])) > 1:
+            raise StrategyError(f'trajectory {traj.name!r}: the continuous strategies need one '
+                                f'orientation for the whole path, got '
+                                f'{np.degrees(traj.phi).round(3).tolist()} deg per segment')
         self.start_segment = start_segment
         durations = traj.durations[start_segment:]
         ticks = durations / dt
@@ -798,6 +836,10 @@ class ContinuousTracking(Strategy):
         vertex_fine = {int(k) * sub: int(k) for k in lat.k_vertex[1:-1]}
         a_max, v_max = act.a_max, act.v_max
         s_lo, s_hi = act.stroke
+        # delta comes to rest where it may be reconfigured (every interior vertex for
+        # semi_continuous) and at the end: a reconfiguration is a rest-to-rest move
+        stops = sorted(set(vertex_fine) if self.reconfigure_at_vertices else set())
+        stops.append(len(t_fine) - 1)
         for n in range(len(t_fine)):
             if self.reconfigure_at_vertices and n in vertex_fine:
                 k = vertex_fine[n]
@@ -812,10 +854,15 @@ class ContinuousTracking(Strategy):
                     moves[k] = (x, want)
                     x, v = want, 0.0
             pos[n], vel[n] = x, v
+            if n == len(t_fine) - 1:
+                break
             acc = _tracker_acceleration(x, v, r[n], rv[n], step, v_max, a_max, s_lo, s_hi)
+            remaining = next(m for m in stops if m > n) - n - 1      # steps after this one
+            cap = a_max * step * remaining                           # |v| that can still stop
+            v1 = min(max(v + acc * step, -cap), cap)
+            acc = (v1 - v) / step
             x = x + v * step + 0.5 * acc * step * step
-            v = v + acc * step
-        # bring delta to rest at the end is not needed: the motion ends with the trajectory
+            v = v1
         fine = _FineLattice(t_fine, lat.k_vertex * sub)
         segs = _segments_from_path(problem, fine, start_segment, pos, vel,
                                    {k * sub: m for k, m in moves.items()}, d, self.name)
@@ -959,8 +1006,6 @@ def simulate(problem: Problem, plan: Plan, redundant=True) -> Timeline:
         samples = traj.at(seg.t0 + ts)
         pose = samples.pose.copy()
         pose[:, 2] = sp.phi
-        # the end vertex belongs to this segment (rounding at the clamp of traj.at)
-        pose[:, :2] = seg.start + (pose[:, :2] - seg.start)
         d, v = sp.delta_at(ts)
         parts.append((clock + ts, seg.t0 + ts, pose, d, v, np.full(len(ts), 'moving'),
                       np.full(len(ts), sp.index)))
@@ -979,6 +1024,7 @@ def verify_plan(problem: Problem, plan: Plan) -> Timeline:
     singularity shows an infinite error, as the paper's strategy 4 on t_II); anything that
     commands the hardware must call this first. Returns the timeline.
     """
+    _check_dynamics(problem, plan)
     tl = simulate(problem, plan)
     with np.errstate(invalid='ignore'):
         bad = ~(problem.sign * tl.det_a >= problem.options.det_hard)
@@ -989,6 +1035,33 @@ def verify_plan(problem: Problem, plan: Plan) -> Timeline:
             f'(segment {tl.segment[i]}, {tl.phase[i]}, delta = {tl.delta[i]:.4f} m, det A = '
             f'{tl.det_a[i]:.4g}, hard limit {problem.options.det_hard}); refused')
     return tl
+
+
+def _check_dynamics(problem: Problem, plan: Plan, tol=1e-6):
+    """Refuse a plan whose delta is not continuous, leaves the stroke or the v/a limits."""
+    act = problem.actuator
+    prev = None                                      # (delta, velocity) where the last one ended
+    for sp in plan.segments:
+        rec = sp.reconfiguration
+        start = (float(sp.knot_delta[0]), float(sp.knot_velocity[0]))
+        if rec is not None:
+            if prev is not None and (abs(rec.delta_from - prev[0]) > tol or abs(prev[1]) > tol):
+                raise StrategyError(f'{plan.strategy}: the reconfiguration at vertex '
+                                    f'{rec.vertex} does not start where delta is at rest '
+                                    f'(delta {prev[0]:.6f} m, velocity {prev[1]:.4f} m/s)')
+            if abs(rec.delta_to - start[0]) > tol or abs(start[1]) > tol:
+                raise StrategyError(f'{plan.strategy}: segment {sp.index} does not start at '
+                                    f'rest where its reconfiguration ends')
+        elif prev is not None and (abs(prev[0] - start[0]) > tol or abs(prev[1] - start[1])
+                                   > tol * act.v_max):
+            raise StrategyError(f'{plan.strategy}: delta jumps at the start of segment '
+                                f'{sp.index}: {prev} -> {start}')
+        if not act.within_limits(sp.knot_t, sp.knot_delta, tol=tol) or np.any(
+                np.abs(sp.knot_velocity) > act.v_max * (1 + tol)):
+            raise StrategyError(f'{plan.strategy}: delta leaves the stroke or the limits '
+                                f'(v_max {act.v_max} m/s, a_max {act.a_max} m/s^2) during '
+                                f'segment {sp.index}; refused')
+        prev = (float(sp.knot_delta[-1]), float(sp.knot_velocity[-1]))
 
 
 def crosses_singularity(timeline: Timeline, type2_tol: float) -> bool:
@@ -1042,11 +1115,18 @@ def run(mechanism, trajectory: Trajectory, strategy_name: str,
     The maxima are taken over the whole run, reconfigurations at the vertices included and
     the initial reconfiguration excluded, as in the paper; inf where the run passes a type-2
     singularity. eta is the change in percent against the 3RRR, None where the 3RRR is
-    singular. A strategy that cannot plan safely raises :class:`StrategyError`.
+    singular. A strategy that finds no safe plan raises :class:`StrategyError`; the paper-style
+    ``continuous`` and ``semi_continuous`` heuristics can return a plan that runs into a
+    singularity (reported with ``singular=True`` and infinite errors, as the paper's strategy 4
+    on t_II): call :func:`verify_plan` before commanding hardware.
 
     """
     options = options or StrategyOptions()
     if option_overrides:
+        fields = {f.name for f in dataclasses.fields(StrategyOptions)}
+        unknown = sorted(set(option_overrides) - fields)
+        if unknown:
+            raise ValueError(f'unknown strategy option(s) {unknown}; allowed: {sorted(fields)}')
         options = dataclasses.replace(options, **option_overrides)
     return run_problem(Problem(mechanism, trajectory, actuator, options), strategy_name,
                        baseline)

@@ -99,6 +99,10 @@ class Trajectory:
     def vertex_pose(self, k: int, side: str = 'after') -> np.ndarray:
         """Pose at vertex ``k``, with the orientation of the segment ``before`` or ``after`` it."""
         n = len(self.segments)
+        if side not in ('before', 'after'):
+            raise ValueError(f'side must be "before" or "after", got {side!r}')
+        if not 0 <= k <= n:
+            raise ValueError(f'vertex index k must be in 0..{n}, got {k!r}')
         seg = min(k, n - 1) if side == 'after' else max(k - 1, 0)
         return np.array([*self.vertices[k], self.phi[seg]])
 
@@ -155,8 +159,12 @@ class Trajectory:
 
 
 def _split_time(lengths, duration, quantum):
-    if quantum is None or quantum <= 0.0:
+    if quantum is None:
         return duration * lengths / lengths.sum()
+    if isinstance(quantum, bool) or not isinstance(quantum, (int, float)) or not (
+            math.isfinite(quantum) and quantum > 0.0):
+        raise ValueError(f'time_quantum must be a positive number of s (or None for exact '
+                         f'length shares), got {quantum!r}')
     ticks = duration / quantum
     if abs(ticks - round(ticks)) > 1e-6:
         raise ValueError(f'duration {duration!r} s is not a whole multiple of time_quantum '
@@ -265,11 +273,15 @@ def load_trajectories(path, phi: Optional[float] = None, duration: Optional[floa
         if names is not None and name not in names:
             continue
         check_keys(f'{path}: trajectory {name!r}', entry, _TRAJ_KEYS, ('vertices',))
+        closed = entry.get('closed', True)
+        if not isinstance(closed, bool):
+            raise ValueError(f'{path}: trajectory {name!r}: closed must be true or false, got '
+                             f'{closed!r}')
         try:
             out[name] = polygon(
                 entry['vertices'], entry.get('phi', 0.0) if phi is None else phi,
                 entry.get('duration', 1.5) if duration is None else duration,
-                closed=bool(entry.get('closed', True)), name=name,
+                closed=closed, name=name,
                 time_quantum=entry.get('time_quantum', 0.01),
                 description=entry.get('description', ''))
         except (ValueError, TypeError) as exc:

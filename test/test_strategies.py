@@ -254,3 +254,82 @@ def test_verify_plan_refuses_a_heuristic_that_runs_into_a_singularity():
         verify_plan(problem, tracking)
     tl = verify_plan(problem, get_strategy('discrete').plan(problem))
     assert np.all(np.abs(tl.det_a) >= problem.options.det_hard)
+
+
+@pytest.mark.parametrize('name', ['continuous', 'semi_continuous', 'continuous_optimal',
+                                  'semi_continuous_optimal', 'discrete'])
+@pytest.mark.parametrize('tri', [HARD, CENTRAL.with_phi(math.radians(40.0))],
+                         ids=['hard', 'central+40'])
+def test_delta_profiles_respect_the_limits_up_to_every_vertex(name, tri):
+    """The full knot profile of each segment (end included) and rest before every move."""
+    from rrr_redundancy.strategies import _check_dynamics
+    problem = Problem(MECH, tri)
+    plan = get_strategy(name).plan(problem)
+    _check_dynamics(problem, plan)
+    act = problem.actuator
+    for sp in plan.segments:
+        assert act.within_limits(sp.knot_t, sp.knot_delta, tol=1e-6)
+        if sp.reconfiguration is not None:
+            assert sp.knot_velocity[0] == 0.0
+    for prev, nxt in zip(plan.segments, plan.segments[1:]):
+        if nxt.reconfiguration is not None:
+            assert abs(prev.knot_velocity[-1]) < 1e-9
+            assert nxt.reconfiguration.delta_from == pytest.approx(prev.knot_delta[-1])
+
+
+def test_a_combined_delta_and_phi_move_follows_the_checked_straight_path():
+    from rrr_redundancy.strategies import Reconfiguration
+    rec = Reconfiguration(1, (0.5, 0.4), 0.1, 0.4, 0.2, -0.5, 0.0, False, 3.0, 15.0, 3.0, 15.0)
+    from rrr_redundancy.strategies import _common_profile
+    prof = _common_profile(0.1, 0.4, 0.2, -0.5, 3.0, 15.0, 3.0, 15.0)
+    t = np.linspace(0.0, prof.duration, 801)
+    d, v, p = rec.at(t)
+    sd = (d - 0.1) / 0.3
+    sp = (p - 0.2) / -0.7
+    np.testing.assert_allclose(sd, sp, atol=1e-12)        # one straight segment in (delta, phi)
+    assert d[-1] == pytest.approx(0.4) and p[-1] == pytest.approx(-0.5)
+    assert DeltaActuator().within_limits(t, d, tol=1e-6)
+    assert DeltaActuator(stroke=(-1, 1)).within_limits(t, p, tol=1e-6)   # 3 rad/s, 15 rad/s^2
+    # the faster axis is slowed, the slower one (0.7 rad, trapezoidal) is time-optimal
+    assert prof.duration == pytest.approx(0.7 / 3.0 + 3.0 / 15.0)
+
+
+def test_one_orientation_per_segment_turns_at_the_held_vertices():
+    tri = polygon([(0.5, 0.42), (0.7, 0.42), (0.6, 0.25)],
+                  [0.0, math.radians(10.0), math.radians(-5.0)], 1.5)
+    for name in ('none', 'single', 'discrete'):
+        res = run(MECH, tri, name)
+        recs = [sp.reconfiguration for sp in res.plan.segments[1:]]
+        assert all(r is not None for r in recs)
+        assert [round(math.degrees(r.phi_to), 6) for r in recs] == [10.0, -5.0]
+        tl = res.timeline
+        assert np.max(np.abs(np.diff(tl.pose[:, 2]))) < math.radians(1.0)   # no jump
+    with pytest.raises(StrategyError, match='need one orientation'):
+        run(MECH, tri, 'continuous_optimal')
+
+
+def test_bad_strategy_and_trajectory_input_is_refused_with_the_field():
+    with pytest.raises(ValueError, match=r"unknown strategy option\(s\) \['foo'\]"):
+        run(MECH, CENTRAL, 'single', foo=1)
+    with pytest.raises(ValueError, match='actuator.error must be a number'):
+        DeltaActuator(error='x')
+    with pytest.raises(ValueError, match='options.initial_delta must be a finite number'):
+        StrategyOptions(initial_delta='a')
+    with pytest.raises(ValueError, match=r'options.phi_bounds must be \(min, max\)'):
+        StrategyOptions(phi_bounds=(0, 1, 2))
+    with pytest.raises(ValueError, match='options.det_min must be a finite number'):
+        StrategyOptions(det_min=True)
+    with pytest.raises(ValueError, match='time_quantum must be a positive number'):
+        polygon([(0, 0), (1, 0), (0, 1)], 0.0, 1.5, time_quantum=-1)
+    with pytest.raises(ValueError, match='time_quantum must be a positive number'):
+        polygon([(0, 0), (1, 0), (0, 1)], 0.0, 1.5, time_quantum=math.nan)
+    with pytest.raises(ValueError, match='side must be "before" or "after"'):
+        CENTRAL.vertex_pose(1, side='befor')
+
+
+def test_closed_must_be_a_boolean_in_yaml(tmp_path):
+    from rrr_redundancy.trajectories import load_trajectories
+    p = tmp_path / 't.yaml'
+    p.write_text('trajectories:\n  a: {vertices: [[0, 0], [1, 0], [0, 1]], closed: "false"}\n')
+    with pytest.raises(ValueError, match="closed must be true or false, got 'false'"):
+        load_trajectories(p)
