@@ -80,6 +80,8 @@ class StrategyOptions:
         Poses per segment, equally spaced along it, over which the maximum of gamma is taken.
     scan : int
         Coarse-scan points before the Brent search.
+    xatol : float
+        Tolerance (m) of the Brent search on delta (10 um: a quarter of the actuator error).
     switch_tol : float
         A new delta closer than this (m) to the current one is no switch.
     initial_delta : float
@@ -103,6 +105,7 @@ class StrategyOptions:
     det_hard: float = 0.005
     samples_per_segment: int = 101
     scan: int = 41
+    xatol: float = 1e-5
     switch_tol: float = 1e-4
     initial_delta: float = 0.0
     dt: float = 1e-3
@@ -116,7 +119,7 @@ class StrategyOptions:
         def number(v):
             return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
         for name in ('det_min', 'gamma_max', 'det_hard', 'switch_tol', 'dt', 'lattice_dt',
-                     'phi_v_max', 'phi_a_max'):
+                     'phi_v_max', 'phi_a_max', 'xatol'):
             v = getattr(self, name)
             if not (number(v) and v >= 0.0):
                 raise ValueError(f'options.{name} must be a finite number >= 0, got {v!r}')
@@ -130,7 +133,7 @@ class StrategyOptions:
                              f'{self.phi_bounds!r}') from None
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise ValueError(f'options.phi_bounds must be an interval, got {self.phi_bounds!r}')
-        for name in ('dt', 'lattice_dt', 'phi_v_max', 'phi_a_max'):
+        for name in ('dt', 'lattice_dt', 'phi_v_max', 'phi_a_max', 'xatol'):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f'options.{name} must be positive, got {getattr(self, name)!r}')
         for name, low in (('samples_per_segment', 2), ('scan', 3)):
@@ -357,7 +360,8 @@ class Problem:
         """Return the optimum (DeltaOptimum) of segment k for delta in [lo, hi]."""
         poses = self.segment_poses(k, phi)
         return minimize_bracketed(lambda g: self.cost_many(poses, g),
-                                  lambda d: self.cost(poses, d), lo, hi, self.options.scan)
+                                  lambda d: self.cost(poses, d), lo, hi, self.options.scan,
+                                  self.options.xatol)
 
     def lattice(self, start_segment=0):
         """Return the time/delta lattice of the continuous strategies, with gamma on it."""
@@ -483,7 +487,8 @@ class SingleOptimization(_DiscreteBase):
         poses = np.vstack([problem.segment_poses(s.index) for s in traj.segments[start_segment:]])
         lo, hi = problem.safe_interval(traj.vertex_pose(start_segment), d)
         opt = minimize_bracketed(lambda g: problem.cost_many(poses, g),
-                                 lambda x: problem.cost(poses, x), lo, hi, problem.options.scan)
+                                 lambda x: problem.cost(poses, x), lo, hi, problem.options.scan,
+                                 problem.options.xatol)
         if not math.isfinite(opt.gamma):
             raise StrategyError('single: no delta keeps the whole trajectory feasible; refused')
         return _walk(problem, self.name, start_segment, d, lambda k, cur: opt.delta, [])
