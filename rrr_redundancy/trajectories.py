@@ -16,7 +16,7 @@ planner running at any rate that divides it lands exactly on every vertex. SI un
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Optional, Sequence
+from typing import NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -24,10 +24,15 @@ __all__ = ['Segment', 'Trajectory', 'TrajectorySamples', 'load_trajectories', 'p
            'quintic']
 
 
+def _quintic_s(tau):
+    """Return s(tau) of the quintic law; works on floats (cheap path) and arrays alike."""
+    return tau ** 3 * (10.0 + tau * (-15.0 + 6.0 * tau))
+
+
 def quintic(tau):
     """Quintic rest-to-rest time law: ``(s, ds/dtau, d2s/dtau2)`` for ``tau`` in [0, 1]."""
     tau = np.asarray(tau, dtype=float)
-    s = tau ** 3 * (10.0 + tau * (-15.0 + 6.0 * tau))
+    s = _quintic_s(tau)
     ds = 30.0 * tau ** 2 * (1.0 - tau) ** 2
     dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
     return s, ds, dds
@@ -47,6 +52,13 @@ class Segment(NamedTuple):
     def length(self) -> float:
         """Length of the side (m)."""
         return float(np.hypot(*(self.end - self.start)))
+
+    def pose_at(self, t_local: float) -> Tuple[float, float, float]:
+        """Return the pose (x, y, phi) at ``t_local`` s into the segment (floats, clamped)."""
+        tau = min(max(float(t_local) / self.duration, 0.0), 1.0)
+        s = _quintic_s(tau)
+        return (float(self.start[0] + s * (self.end[0] - self.start[0])),
+                float(self.start[1] + s * (self.end[1] - self.start[1])), self.phi)
 
     def poses(self, n: int) -> np.ndarray:
         """Return n samples, shape (n, 3), equally spaced in time over the segment (ends too)."""

@@ -1,0 +1,180 @@
+"""
+Conversions between the core's numbers and the standard ROS messages of the interface.
+
+Planar poses are PoseStamped / Pose with z = 0 and a yaw quaternion, frame ``base``; SI units.
+Stamps are handled as integer nanoseconds so that a stamp copied along the pipeline
+(pose setpoint -> actuator setpoint -> measured pose) compares exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Dict, Iterable, List, Optional, Sequence, Tuple
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Pose, PoseStamped
+from nav_msgs.msg import Path
+import numpy as np
+from sensor_msgs.msg import JointState
+
+from ..trajectories import Trajectory
+
+FRAME = 'base'
+ACTUATOR_NAMES = ('theta_1', 'theta_2', 'theta_3', 'delta')
+
+
+def to_ns(stamp) -> int:
+    """Return a builtin_interfaces/Time as integer nanoseconds."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def from_ns(ns: int) -> Time:
+    """Return integer nanoseconds as builtin_interfaces/Time."""
+    ns = int(ns)
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def yaw_to_quaternion(yaw: float) -> Tuple[float, float, float, float]:
+    """Return (x, y, z, w) of a rotation by ``yaw`` about z."""
+    return (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
+
+
+def quaternion_to_yaw(q) -> float:
+    """Return the yaw of a quaternion with x, y, z, w attributes (planar rotation)."""
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def pose_msg(pose) -> Pose:
+    """Return a geometry_msgs/Pose of a planar pose (x, y, phi)."""
+    msg = Pose()
+    msg.position.x, msg.position.y = float(pose[0]), float(pose[1])
+    (msg.orientation.x, msg.orientation.y, msg.orientation.z,
+     msg.orientation.w) = yaw_to_quaternion(float(pose[2]))
+    return msg
+
+
+def pose_stamped(pose, stamp_ns: int, frame: str = FRAME) -> PoseStamped:
+    """Return a PoseStamped of a planar pose."""
+    msg = PoseStamped()
+    msg.header.frame_id = frame
+    msg.header.stamp = from_ns(stamp_ns)
+    msg.pose = pose_msg(pose)
+    return msg
+
+
+def planar(pose: Pose) -> Tuple[float, float, float]:
+    """Return (x, y, phi) of a geometry_msgs/Pose."""
+    return (pose.position.x, pose.position.y, quaternion_to_yaw(pose.orientation))
+
+
+def path_msg(times: Iterable[float], poses: Sequence, stamp_ns: int,
+             frame: str = FRAME) -> Path:
+    """Return a nav_msgs/Path; each pose stamped with its planned motion time from the start."""
+    msg = Path()
+    msg.header.frame_id = frame
+    msg.header.stamp = from_ns(stamp_ns)
+    for t, p in zip(times, poses):
+        msg.poses.append(pose_stamped(p, int(round(float(t) * 1e9)), frame))
+    return msg
+
+
+def vertices_msg(trajectory: Trajectory, stamp_ns: int, frame: str = FRAME) -> Path:
+    """
+    Return the vertices of a trajectory as a nav_msgs/Path (/planned_vertices).
+
+    Pose k is vertex k with the orientation of segment k (of the last segment for the final
+    vertex), stamped with its planned motion time.
+    """
+    n = len(trajectory.segments)
+    poses = [(v[0], v[1], trajectory.phi[min(k, n - 1)])
+             for k, v in enumerate(trajectory.vertices)]
+    return path_msg(trajectory.vertex_times, poses, stamp_ns, frame)
+
+
+def trajectory_from_vertices(msg: Path, name: str = 'planned') -> Trajectory:
+    """Rebuild the exact Trajectory of a /planned_vertices message."""
+    if len(msg.poses) < 2:
+        raise ValueError(f'/planned_vertices needs at least 2 poses, got {len(msg.poses)}')
+    vertices = np.array([[p.pose.position.x, p.pose.position.y] for p in msg.poses])
+    times = np.array([to_ns(p.header.stamp) for p in msg.poses], dtype=np.int64)
+    durations = np.diff(times) * 1e-9
+    if np.any(durations <= 0.0):
+        raise ValueError(f'/planned_vertices: vertex times must increase, got {times.tolist()}')
+    phi = np.array([quaternion_to_yaw(p.pose.orientation) for p in msg.poses[:-1]])
+    # quantize to the nanosecond-exact durations the planner used
+    durations = np.round(durations, 9)
+    return Trajectory(name, vertices, phi, durations)
+
+
+def joint_state(names: Sequence[str], positions, velocities=None, stamp_ns: int = 0,
+                frame: str = '') -> JointState:
+    """Return a sensor_msgs/JointState."""
+    msg = JointState()
+    msg.header.stamp = from_ns(stamp_ns)
+    msg.header.frame_id = frame
+    msg.name = list(names)
+    msg.position = [float(v) for v in positions]
+    if velocities is not None:
+        msg.velocity = [float(v) for v in velocities]
+    return msg
+
+
+def joint_values(msg: JointState, names: Sequence[str]) -> Optional[Dict[str, Tuple]]:
+    """Return {name: (position, velocity)} for ``names`` from a JointState (None if missing)."""
+    out = {}
+    for name in names:
+        try:
+            i = msg.name.index(name)
+        except ValueError:
+            return None
+        pos = msg.position[i] if i < len(msg.position) else math.nan
+        vel = msg.velocity[i] if i < len(msg.velocity) else 0.0
+        out[name] = (float(pos), float(vel))
+    return out
+
+
+def status(name: str, level: int, message: str, values: Dict[str, object],
+           hardware_id: str = 'rrr_redundancy') -> DiagnosticStatus:
+    """Return a DiagnosticStatus with the values as key/value strings."""
+    st = DiagnosticStatus()
+    st.level = bytes([level]) if isinstance(DiagnosticStatus.OK, bytes) else level
+    st.name = name
+    st.message = message
+    st.hardware_id = hardware_id
+    st.values = [KeyValue(key=str(k), value=_fmt(v)) for k, v in values.items()]
+    return st
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def status_values(st: DiagnosticStatus) -> Dict[str, str]:
+    """Return the key/value pairs of a DiagnosticStatus as a dict."""
+    return {kv.key: kv.value for kv in st.values}
+
+
+def level_int(level) -> int:
+    """Return a DiagnosticStatus level as an int (bytes in rclpy)."""
+    return level[0] if isinstance(level, (bytes, bytearray)) else int(level)
+
+
+def parse_state(text: str) -> Tuple[str, Optional[int], Dict[str, str]]:
+    """Split a state string ``"word [k] key=value ..."`` into (word, k, {key: value})."""
+    parts = text.split(' | ')[0].split() if ' | ' in text else text.split()
+    extra = {}
+    for p in text.replace(' | ', ' ').split():
+        if '=' in p:
+            k, _, v = p.partition('=')
+            extra[k] = v
+    word = parts[0] if parts else ''
+    k = int(parts[1]) if len(parts) > 1 and parts[1].lstrip('-').isdigit() else None
+    return word, k, extra
+
+
+def names_list(msg_names: List[str]) -> List[str]:
+    """Return a plain list of JointState names."""
+    return [str(n) for n in msg_names]
