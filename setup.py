@@ -34,6 +34,13 @@ setup(
         'console_scripts': [
             'rrr-accuracy-report = rrr_redundancy.report:main',
             'rrr-study = rrr_redundancy.study:main',
+            'rrr-mock-run = rrr_redundancy.nodes.run_mock:main',
+            'rrr_bringup = rrr_redundancy.nodes.bringup:main',
+            'trajectory_planner = rrr_redundancy.nodes.trajectory_planner:main',
+            'redundancy_manager = rrr_redundancy.nodes.redundancy_manager:main',
+            'kinematics = rrr_redundancy.nodes.kinematics:main',
+            'mock_driver = rrr_redundancy.nodes.mock_driver:main',
+            'hardware_interface = rrr_redundancy.nodes.hardware_interface:main',
         ],
     },
 )

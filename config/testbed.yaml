@@ -1,0 +1,39 @@
+# Parameters of the node suite on the test bed (ROS 2 params-file format), used by
+# launch/testbed.launch.py: hardware_interface forwards to a ros2_control
+# forward_command_controller; the measured state comes from joint_state_broadcaster on
+# /joint_states. SI units: m, rad, s.
+trajectory_planner:
+  ros__parameters:
+    trajectory: t_I
+    phi: 0.0
+    duration: 1.5
+    rate_hz: 500.0
+    vertex_handshake: true
+    hold_ramp_time: 0.2
+redundancy_manager:
+  ros__parameters:
+    strategy: discrete
+    v_max: 3.0
+    a_max: 15.0
+    settle_tolerance: 0.0001
+    settle_velocity_tolerance: 0.005
+    settle_count: 5
+    settle_timeout: 5.0
+kinematics:
+  ros__parameters:
+    det_hard: 0.002
+    v_max: [20.0, 20.0, 20.0, 3.0]
+    step_slack: 0.005
+hardware_interface:
+  ros__parameters:
+    controller: forward_position_controller
+    # hardware joint names in the controller's order, and the setpoint name of each
+    joints: [theta_1, theta_2, theta_3, delta]
+    setpoint_names: [theta_1, theta_2, theta_3, delta]
+    lower: [-6.283185307179586, -6.283185307179586, -6.283185307179586, -0.5]
+    upper: [6.283185307179586, 6.283185307179586, 6.283185307179586, 0.5]
+    v_max: [20.0, 20.0, 20.0, 3.0]
+    max_start_error: [0.02, 0.02, 0.02, 0.002]
+    command_timeout: 0.1
+    state_timeout: 0.1
+    step_slack: 0.005

@@ -1,0 +1,132 @@
+"""Shared pieces of the nodes: QoS profiles, parameter declaration, main loop."""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from typing import Callable, Dict, List, Optional
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ..runtime.messages import status
+
+PACKAGE = 'rrr_redundancy'
+
+#: streams (setpoints, states at the control rate): reliable, volatile
+STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+#: latched: the last message(s) reach late subscribers
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+PATH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class ParamNode(Node):
+    """A Node with a compact way to declare validated parameters."""
+
+    def __init__(self, name: str, **kwargs):
+        super().__init__(name, **kwargs)
+        self._validators: Dict[str, Callable[[object], Optional[str]]] = {}
+        self.ready = False   # set at the end of the subclass's __init__
+        self.add_on_set_parameters_callback(self._validate)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+
+    def param(self, name: str, default, description: str, lo=None, hi=None, step=0.0,
+              read_only: bool = False, validator=None):
+        """Declare a parameter with a descriptor (range for numbers) and return its value."""
+        desc = ParameterDescriptor(description=description, read_only=read_only)
+        if isinstance(default, bool):
+            pass
+        elif isinstance(default, float) and lo is not None:
+            desc.floating_point_range = [FloatingPointRange(
+                from_value=float(lo), to_value=float(hi), step=float(step))]
+        elif isinstance(default, int) and lo is not None:
+            desc.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi),
+                                               step=int(step))]
+        if validator is not None:
+            self._validators[name] = validator
+        value = self.declare_parameter(name, default, desc).value
+        if validator is not None:
+            why = validator(value)
+            if why:
+                raise ValueError(f'parameter {name} = {value!r}: {why}')
+        return value
+
+    def _validate(self, params: List[Parameter]) -> SetParametersResult:
+        for p in params:
+            check = self._validators.get(p.name)
+            if check is not None:
+                why = check(p.value)
+                if why:
+                    return SetParametersResult(successful=False, reason=f'{p.name}: {why}')
+        if self.ready:
+            why = self.apply_parameters(params)
+            if why:
+                return SetParametersResult(successful=False, reason=why)
+        return SetParametersResult(successful=True)
+
+    def apply_parameters(self, params: List[Parameter]) -> Optional[str]:
+        """Apply validated parameter changes at run time; return a reason to refuse (override)."""
+        return None
+
+    def publish_status(self, level: int, message: str, values: Dict[str, object]):
+        """Publish one DiagnosticStatus named after the node on /diagnostics."""
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [status(f'{self.get_name()}', level, message, values)]
+        self.diagnostics_pub.publish(arr)
+
+    def now_ns(self) -> int:
+        """Return the node clock's time in ns."""
+        return self.get_clock().now().nanoseconds
+
+
+def finite_positive(value) -> Optional[str]:
+    """Validate a positive finite number."""
+    return None if isinstance(value, (int, float)) and math.isfinite(value) and value > 0 \
+        else 'must be a positive finite number'
+
+
+def spin_nodes(nodes, args=None):
+    """Spin nodes in one SingleThreadedExecutor until shutdown; clean exit on SIGINT/TERM."""
+    executor = SingleThreadedExecutor()
+    for n in nodes:
+        executor.add_node(n)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        for n in nodes:
+            n.destroy_node()
+        rclpy.try_shutdown()
+
+
+def run(node_factory, args=None):
+    """Run the nodes made by ``node_factory()`` (returns one node or a list) as a process."""
+    rclpy.init(args=args)
+    nodes = []
+    try:
+        made = node_factory()
+        nodes = made if isinstance(made, (list, tuple)) else [made]
+    except (ValueError, OSError) as exc:
+        print(f'{os.path.basename(sys.argv[0])}: {exc}', file=sys.stderr)
+        for n in nodes:
+            n.destroy_node()
+        rclpy.try_shutdown()
+        return 2
+    spin_nodes(nodes, args)
+    return 0

@@ -1,0 +1,168 @@
+"""
+Start node processes and clean up after them (the main job and the tests use it).
+
+Every node runs as ``sys.executable -m rrr_redundancy.nodes.<module>`` with ROS arguments;
+:class:`ProcessGroup` stops them with SIGINT, then SIGTERM, then SIGKILL (bounded waits) and
+removes the Fast DDS shared-memory segments in /dev/shm that appeared while they ran and that
+no live process still maps.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+from typing import Dict, List, Optional
+
+SHM = Path('/dev/shm')
+
+NODE_MODULES = {
+    'trajectory_planner': 'rrr_redundancy.nodes.trajectory_planner',
+    'redundancy_manager': 'rrr_redundancy.nodes.redundancy_manager',
+    'kinematics': 'rrr_redundancy.nodes.kinematics',
+    'mock_driver': 'rrr_redundancy.nodes.mock_driver',
+    'hardware_interface': 'rrr_redundancy.nodes.hardware_interface',
+}
+
+
+def _fastdds_segments():
+    try:
+        return {p.name for p in SHM.iterdir() if 'fastrtps' in p.name or 'fastdds' in p.name}
+    except OSError:
+        return set()
+
+
+def _mapped_segments():
+    """Return the names of /dev/shm files mapped or open by any live process."""
+    used = set()
+    for proc in Path('/proc').iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            with open(proc / 'maps', encoding='utf-8', errors='replace') as fh:
+                for line in fh:
+                    if '/dev/shm/' in line:
+                        used.add(line.rsplit('/dev/shm/', 1)[1].split()[0].strip())
+            for fd in (proc / 'fd').iterdir():
+                try:
+                    target = os.readlink(fd)
+                except OSError:
+                    continue
+                if target.startswith('/dev/shm/'):
+                    used.add(target[len('/dev/shm/'):].split()[0])
+        except OSError:
+            continue
+    return used
+
+
+def ros_args(params: Optional[Dict[str, object]] = None, params_file: Optional[str] = None):
+    """Return ``--ros-args`` arguments for parameter overrides and a params file."""
+    out = ['--ros-args']
+    if params_file:
+        out += ['--params-file', str(params_file)]
+    for k, v in (params or {}).items():
+        if isinstance(v, bool):
+            v = 'true' if v else 'false'
+        elif isinstance(v, (list, tuple)):
+            v = '[' + ','.join(repr(float(x)) if isinstance(x, (int, float)) else
+                               repr(str(x)) for x in v) + ']'
+        elif isinstance(v, str):
+            v = v if v else "''"
+        out += ['-p', f'{k}:={v}']
+    return out
+
+
+class ProcessGroup:
+    """Node processes started together, stopped and cleaned up together."""
+
+    def __init__(self, log_dir: Optional[str] = None, env: Optional[Dict[str, str]] = None):
+        self.procs: List[subprocess.Popen] = []
+        self.names: List[str] = []
+        self.log_dir = Path(log_dir) if log_dir else None
+        self.env = dict(os.environ if env is None else env)
+        self.env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+        self.env.setdefault('PYTHONUNBUFFERED', '1')
+        self.shm_before = _fastdds_segments()
+        self.logs = {}
+
+    def start(self, node: str, params=None, params_file=None, extra=()):
+        """Start one node (a key of NODE_MODULES) as its own process."""
+        cmd = [sys.executable, '-m', NODE_MODULES[node], *ros_args(params, params_file),
+               *extra]
+        out = subprocess.DEVNULL
+        if self.log_dir is not None:
+            self.log_dir.mkdir(parents=True, exist_ok=True)
+            path = self.log_dir / f'{node}.log'
+            out = open(path, 'w', encoding='utf-8')
+            self.logs[node] = path
+        proc = subprocess.Popen(cmd, env=self.env, stdin=subprocess.DEVNULL, stdout=out,
+                                stderr=subprocess.STDOUT, start_new_session=True)
+        if out is not subprocess.DEVNULL:
+            out.close()
+        self.procs.append(proc)
+        self.names.append(node)
+        return proc
+
+    def check_alive(self):
+        """Raise RuntimeError naming any process that exited."""
+        dead = [(n, p.returncode) for n, p in zip(self.names, self.procs)
+                if p.poll() is not None]
+        if dead:
+            raise RuntimeError(f'node process(es) exited: {dead}\n{self.tail()}')
+
+    def tail(self, lines=30) -> str:
+        """Return the last lines of every log."""
+        out = []
+        for name, path in self.logs.items():
+            try:
+                text = path.read_text(encoding='utf-8', errors='replace').splitlines()
+            except OSError:
+                continue
+            out.append(f'--- {name} ---')
+            out += text[-lines:]
+        return '\n'.join(out)
+
+    def stop(self, timeout=5.0):
+        """Stop every process (SIGINT, SIGTERM, SIGKILL) and remove their shm segments."""
+        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 2.0),
+                          (signal.SIGKILL, 2.0)):
+            alive = [p for p in self.procs if p.poll() is None]
+            if not alive:
+                break
+            for p in alive:
+                try:
+                    os.kill(p.pid, sig)
+                except ProcessLookupError:
+                    pass
+            deadline = time.monotonic() + wait
+            for p in alive:
+                try:
+                    p.wait(max(deadline - time.monotonic(), 0.01))
+                except subprocess.TimeoutExpired:
+                    pass
+        self.cleanup_shm()
+
+    def cleanup_shm(self):
+        """Remove Fast DDS segments created since start that no live process uses."""
+        new = _fastdds_segments() - self.shm_before
+        if not new:
+            return []
+        used = _mapped_segments()
+        removed = []
+        for name in sorted(new - used):
+            try:
+                (SHM / name).unlink()
+                removed.append(name)
+            except OSError:
+                pass
+        return removed
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+        return False

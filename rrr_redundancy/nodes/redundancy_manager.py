@@ -1,0 +1,223 @@
+"""
+redundancy_manager: runs the selected strategy's plan on the planned trajectory.
+
+Subscribes /planned_vertices (the exact trajectory), /trajectory_planner/clock (one tick per
+pose setpoint, with the planner's state at that tick: the only source of the planner's state,
+so that state and motion time are always in order) and /joint_states (measured delta);
+publishes /delta_setpoint (JointState "delta", position and velocity, stamped with the tick's
+stamp), /redundancy_manager/state (transient_local) and /diagnostics; calls
+/trajectory_planner/continue (grant the vertex waited at) and
+/trajectory_planner/pass_next_vertex (grant the next one in advance); both are refused by the
+planner in the other situation, so an unanswered request is simply sent again. Parameter
+``strategy`` (any name of rrr_redundancy.strategies.STRATEGIES except the offline-only
+discrete_orientation) can be changed at any time: while idle at once, during a run at the
+next vertex. The logic is
+:class:`rrr_redundancy.runtime.executor.PlanExecutor`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+from diagnostic_msgs.msg import DiagnosticStatus
+from nav_msgs.msg import Path
+from sensor_msgs.msg import JointState, TimeReference
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+from .common import LATCHED_QOS, ParamNode, PATH_QOS, run, STREAM_QOS
+from ..actuator import DeltaActuator
+from ..config import config_file
+from ..mechanism import Mechanism
+from ..runtime.executor import check_strategy, PlanExecutor
+from ..runtime.messages import (joint_state, joint_values, parse_state, to_ns,
+                                trajectory_from_vertices)
+from ..strategies import StrategyOptions
+
+#: a grant request unanswered after this long is sent again (s)
+GRANT_TIMEOUT = 0.5
+
+
+class RedundancyManager(ParamNode):
+    """Execute a redundancy strategy online, synchronized with the planner at the vertices."""
+
+    def __init__(self, **kwargs):
+        super().__init__('redundancy_manager', **kwargs)
+        strategy = self.param('strategy', 'discrete', 'redundancy strategy (a name of '
+                              'rrr_redundancy.strategies.STRATEGIES; discrete_orientation is '
+                              'offline-only)', validator=check_strategy)
+        path = self.param('mechanism_file', '', 'mechanism YAML ("" = installed default)',
+                          read_only=True) or config_file('mechanism.yaml')
+        v_max = self.param('v_max', 3.0, 'delta velocity limit (m/s)', 1e-3, 100.0,
+                           read_only=True)
+        a_max = self.param('a_max', 15.0, 'delta acceleration limit (m/s^2)', 1e-3, 1000.0,
+                           read_only=True)
+        det_hard = self.param('det_hard', 0.005, 'hard limit on |det A| for plans', 0.0, 1.0,
+                              read_only=True)
+        det_min = self.param('det_min', 0.01, 'discrete_on_demand: lambda_1,min on |det A|',
+                             0.0, 1.0, read_only=True)
+        gamma_max = self.param('gamma_max', 0.75e-3, 'discrete_on_demand: lambda_2,max on '
+                               'gamma (m)', 0.0, 1.0, read_only=True)
+        tol = self.param('settle_tolerance', 1e-4, 'delta settled when the measurement is '
+                         'this close (m)', 1e-6, 0.1)
+        vtol = self.param('settle_velocity_tolerance', 5e-3, '... and this slow (m/s)',
+                          1e-6, 10.0)
+        count = self.param('settle_count', 3, '... on this many measurements in a row',
+                           1, 1000)
+        timeout = self.param('settle_timeout', 5.0, 'fault if not settled after this (s)',
+                             0.01, 600.0)
+        self.mech = Mechanism.from_yaml(path)
+        actuator = DeltaActuator.for_mechanism(self.mech, v_max=v_max, a_max=a_max)
+        options = StrategyOptions(det_hard=det_hard, det_min=det_min, gamma_max=gamma_max)
+        self.ex = PlanExecutor(self.mech, actuator, strategy, options, tol, vtol, count,
+                               timeout)
+        self.delta_pub = self.create_publisher(JointState, '/delta_setpoint', STREAM_QOS)
+        self.state_pub = self.create_publisher(String, '~/state', LATCHED_QOS)
+        self.continue_client = self.create_client(Trigger, '/trajectory_planner/continue')
+        self.pass_client = self.create_client(Trigger, '/trajectory_planner/pass_next_vertex')
+        self.create_subscription(Path, '/planned_vertices', self.on_vertices, PATH_QOS)
+        self.create_subscription(TimeReference, '/trajectory_planner/clock', self.on_clock,
+                                 STREAM_QOS)
+        self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS)
+        self.in_flight = None
+        self.last_state = None
+        self.logged = 0
+        self.create_timer(0.05, self.on_timer)
+        self.create_timer(1.0, self.publish_diagnostics)
+        self.ready = True
+        self.after_event()
+
+    def apply_parameters(self, params):
+        """Switch the strategy (now if idle, at the next vertex during a run)."""
+        for p in params:
+            if p.name == 'strategy':
+                ok, msg = self.ex.request_strategy(p.value)
+                if not ok:
+                    return msg
+                self.after_event()
+            elif p.name == 'settle_tolerance':
+                self.ex.settle_tol = float(p.value)
+            elif p.name == 'settle_velocity_tolerance':
+                self.ex.settle_vel_tol = float(p.value)
+            elif p.name == 'settle_count':
+                self.ex.settle_count = int(p.value)
+            elif p.name == 'settle_timeout':
+                self.ex.settle_timeout = float(p.value)
+        return None
+
+    def on_vertices(self, msg: Path):
+        """Rebuild the planned trajectory and plan on it."""
+        try:
+            traj = trajectory_from_vertices(msg)
+        except ValueError as exc:
+            self.get_logger().error(f'/planned_vertices refused: {exc}')
+            return
+        ok, text = self.ex.set_trajectory(traj)
+        (self.get_logger().info if ok else self.get_logger().warning)(text)
+        self.after_event()
+
+    def on_clock(self, msg: TimeReference):
+        """Command delta at a tick of the motion clock."""
+        _, _, extra = parse_state(msg.source)
+        try:
+            segment = int(extra.get('segment', '0'))
+            rate = float(extra.get('rate', '1'))
+        except ValueError:
+            return
+        state = msg.source.split(' segment=')[0]
+        cmd = self.ex.on_clock(to_ns(msg.header.stamp), to_ns(msg.time_ref) * 1e-9, segment,
+                               rate, state)
+        if cmd is not None:
+            self.publish_delta(cmd)
+        self.after_event()
+
+    def on_joints(self, msg: JointState):
+        """Take the measured delta."""
+        vals = joint_values(msg, ('delta',))
+        if vals is None:
+            return
+        self.ex.on_measured(*vals['delta'])
+        if self.ex.want_grant is not None:
+            self.after_event()
+
+    def on_timer(self):
+        """Keep the delta setpoint alive when no clock ticks arrive; retry grants."""
+        cmd = self.ex.keepalive(self.now_ns())
+        if cmd is not None:
+            self.publish_delta(cmd)
+        self.after_event()
+
+    def publish_delta(self, cmd):
+        """Publish a delta setpoint."""
+        self.delta_pub.publish(joint_state(('delta',), [cmd.delta], [cmd.velocity],
+                                           cmd.stamp_ns))
+
+    def after_event(self):
+        """Publish the state, flush the log, send a wanted grant."""
+        while self.logged < len(self.ex.log):
+            self.get_logger().info(self.ex.log[self.logged])
+            self.logged += 1
+        state = self.ex.state
+        if state != self.last_state:
+            self.last_state = state
+            self.state_pub.publish(String(data=state))
+        v = self.ex.want_grant
+        if self.in_flight is not None:
+            client, future, sent = self.in_flight
+            if time.monotonic() - sent < GRANT_TIMEOUT:
+                return
+            client.remove_pending_request(future)  # answer lost: ask again (idempotent)
+            self.get_logger().warning('grant request unanswered; retrying')
+            self.in_flight = None
+        kind = self.ex.grant_kind()
+        if v is None:
+            return
+        client = self.continue_client if kind == 'continue' else self.pass_client
+        if not client.service_is_ready():
+            return
+        future = client.call_async(Trigger.Request())
+        self.in_flight = (client, future, time.monotonic())
+        future.add_done_callback(lambda f, v=v: self.on_granted(f, v))
+
+    def on_granted(self, future, vertex):
+        """Handle the planner's answer to a grant."""
+        if self.in_flight is None or self.in_flight[1] is not future:
+            return                                  # an abandoned request
+        self.in_flight = None
+        try:
+            res = future.result()
+        except Exception as exc:  # noqa: B902 - the service call failed
+            self.ex.grant_failed(vertex, str(exc))
+        else:
+            if res.success:
+                self.ex.granted_ok(vertex)
+            else:
+                self.ex.grant_failed(vertex, res.message)
+        self.after_event()
+
+    def publish_diagnostics(self):
+        """Publish strategy, plan prediction, phase, measured delta."""
+        ex = self.ex
+        p = ex.prediction
+        level = DiagnosticStatus.ERROR[0] if ex.phase == 'fault' else DiagnosticStatus.OK[0]
+        self.publish_status(level, ex.state, {
+            'strategy': ex.strategy, 'pending_strategy': ex.pending or '',
+            'phase': ex.phase, 'delta_command_m': ex.delta_cmd,
+            'delta_measured_m': ex.measured[0] if ex.measured else math.nan,
+            'planned_switches': p.switches if p else '',
+            'planned_reconfiguration_time_s': p.reconfiguration_time if p else '',
+            'predicted_max_dxy_m': p.max_dxy if p else '',
+            'predicted_max_dphi_rad': p.max_dphi if p else '',
+            'predicted_min_abs_det_a': p.min_abs_det_a if p else '',
+            'switches_done': ex.switches_done,
+            'reconfiguration_time_done_s': ex.reconfiguration_time_done})
+
+
+def main(args=None):
+    """Run the redundancy_manager node."""
+    return run(RedundancyManager, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

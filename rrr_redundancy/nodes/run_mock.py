@@ -1,0 +1,169 @@
+"""
+rrr-mock-run: run one trajectory end to end on the mock hardware and print a summary.
+
+Starts trajectory_planner, redundancy_manager, kinematics and mock_driver (each its own
+process by default, ``--in-process`` for one process), records the run with a monitor node,
+and prints strategy, switches, reconfiguration time, predicted and measured maximal errors
+and min |det A| as a Markdown table. Exit status 0 when the run completed and every check
+held (pose held during reconfigurations, delta within its limits, measured errors within the
+first-order bound plus 10 %), 1 otherwise, 2 on bad options.
+
+    rrr-mock-run [--trajectory t_I] [--phi-deg 0] [--strategy discrete] [--duration 1.5]
+                 [--rate 500] [--in-process] [--timeout 60] [--domain-id N] [--log-dir DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import random
+import sys
+import tempfile
+
+from .processes import ProcessGroup
+from ..config import config_file
+
+MARGIN = 1.1
+
+
+def node_params(args, traj):
+    """Return the parameter overrides of every node for this run."""
+    phi = math.radians(args.phi_deg)
+    v0 = traj.vertices[0]
+    return {
+        'trajectory_planner': {'trajectory': args.trajectory, 'phi': phi,
+                               'duration': args.duration, 'rate_hz': args.rate,
+                               'trajectories_file': args.trajectories_file or ''},
+        'redundancy_manager': {'strategy': args.strategy},
+        'kinematics': {},
+        'mock_driver': {'initial_pose': [float(v0[0]), float(v0[1]), phi],
+                        'rate_hz': args.mock_rate},
+    }
+
+
+def parse(argv=None):
+    """Parse the command line."""
+    p = argparse.ArgumentParser(prog='rrr-mock-run', description=__doc__.split('\n\n')[0])
+    p.add_argument('--trajectory', default='t_I', help='name in config/trajectories.yaml')
+    p.add_argument('--trajectories-file', default=None, help='another trajectories YAML')
+    p.add_argument('--phi-deg', type=float, default=0.0, help='orientation (deg)')
+    p.add_argument('--strategy', default='discrete', help='redundancy strategy')
+    p.add_argument('--duration', type=float, default=1.5, help='motion time (s)')
+    p.add_argument('--rate', type=float, default=500.0, help='setpoint rate (Hz)')
+    p.add_argument('--mock-rate', type=float, default=500.0, help='mock driver rate (Hz)')
+    p.add_argument('--in-process', action='store_true',
+                   help='run all nodes in this process (one executor)')
+    p.add_argument('--timeout', type=float, default=60.0, help='give up after (s)')
+    p.add_argument('--domain-id', type=int, default=None,
+                   help='ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else a random one)')
+    p.add_argument('--log-dir', default=None, help='keep the node logs here')
+    return p.parse_args(argv)
+
+
+def _prepare(args):
+    from ..runtime.executor import check_strategy
+    from ..trajectories import load_trajectories
+    why = check_strategy(args.strategy)
+    if why:
+        raise ValueError(why)
+    path = args.trajectories_file or config_file('trajectories.yaml')
+    traj = load_trajectories(path, phi=math.radians(args.phi_deg), duration=args.duration,
+                             names=[args.trajectory])[args.trajectory]
+    return traj
+
+
+def run_job(args, out=sys.stdout):
+    """Run the job with parsed arguments; return (exit status, summary or None)."""
+    try:
+        traj = _prepare(args)
+    except (ValueError, OSError) as exc:
+        print(f'rrr-mock-run: {exc}', file=sys.stderr)
+        return 2, None
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    if args.domain_id is not None:
+        os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
+    elif 'ROS_DOMAIN_ID' not in os.environ:
+        os.environ['ROS_DOMAIN_ID'] = str(random.randint(1, 101))
+    if 'ROS_LOG_DIR' not in os.environ:
+        os.environ['ROS_LOG_DIR'] = tempfile.mkdtemp(prefix='rrr-mock-run-log-')
+    import rclpy
+
+    from .monitor import Monitor, Session
+    params = node_params(args, traj)
+    group = ProcessGroup(log_dir=args.log_dir or tempfile.mkdtemp(prefix='rrr-mock-run-'))
+    rclpy.init()
+    nodes = []
+    executor = None
+    try:
+        if args.in_process:
+            from rclpy.executors import SingleThreadedExecutor
+            from rclpy.parameter import Parameter
+            from . import kinematics, mock_driver, redundancy_manager, trajectory_planner
+            classes = {'trajectory_planner': trajectory_planner.TrajectoryPlanner,
+                       'redundancy_manager': redundancy_manager.RedundancyManager,
+                       'kinematics': kinematics.Kinematics,
+                       'mock_driver': mock_driver.MockDriver}
+            executor = SingleThreadedExecutor()
+            for name, cls in classes.items():
+                over = [Parameter(k, value=v) for k, v in params[name].items()]
+                node = cls(parameter_overrides=over)
+                nodes.append(node)
+                executor.add_node(node)
+        else:
+            for name in ('mock_driver', 'kinematics', 'redundancy_manager',
+                         'trajectory_planner'):
+                group.start(name, params[name])
+        mon = Monitor()
+        nodes.append(mon)
+        if executor is not None:
+            executor.add_node(mon)
+        session = Session(mon, executor, check=None if args.in_process else group.check_alive)
+        session.wait_ready(timeout=min(args.timeout, 30.0))
+        session.spin_until(lambda: session.diagnostics('redundancy_manager').get(
+            'strategy') == args.strategy and session.diagnostics(
+            'redundancy_manager').get('planned_switches', '') != '', 10.0,
+            "the manager's plan")
+        rec = session.run(timeout=args.timeout)
+        session.spin_for(1.1)                 # the manager's diagnostics after the run
+        prediction = session.diagnostics('redundancy_manager')
+        from ..actuator import DeltaActuator
+        from ..mechanism import Mechanism
+        from ..runtime.summary import analyze, table
+        mech = Mechanism.from_yaml(config_file('mechanism.yaml'))
+        summary = analyze(rec, mech, DeltaActuator.for_mechanism(mech))
+        print(f'## rrr-mock-run: {args.trajectory}, phi = {args.phi_deg:g} deg, '
+              f'{args.duration:g} s, {args.rate:g} Hz, '
+              f'{"one process" if args.in_process else "one process per node"}\n', file=out)
+        print(table(summary, args.strategy, prediction), file=out)
+        ok = (summary.completed and
+              all(w.pose_spread <= 1e-9 and w.within_limits for w in summary.windows) and
+              summary.max_ratio_xy <= MARGIN and summary.max_ratio_phi <= MARGIN and
+              summary.matched > 0)
+        print(f'\nchecks: {"passed" if ok else "FAILED"}', file=out)
+        return (0 if ok else 1), summary
+    except (TimeoutError, RuntimeError) as exc:
+        print(f'rrr-mock-run: {exc}', file=sys.stderr)
+        if not args.in_process:
+            print(group.tail(), file=sys.stderr)
+        return 1, None
+    finally:
+        if executor is not None:
+            executor.shutdown()
+        for n in nodes:
+            n.destroy_node()
+        rclpy.try_shutdown()
+        group.stop()
+
+
+def main(argv=None):
+    """Run the main job (console script rrr-mock-run)."""
+    try:
+        status, _ = run_job(parse(argv))
+    except KeyboardInterrupt:
+        status = 130
+    return status
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
