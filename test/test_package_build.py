@@ -10,6 +10,12 @@ PACKAGE = 'rrr_redundancy'
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 TIMEOUT_S = 300
 
+# Console scripts (setup.py entry_points) that `ros2 run rrr_redundancy <name>` must find.
+EXECUTABLES = ('rrr-accuracy-report', 'rrr-mock-run', 'rrr_bringup', 'trajectory_planner',
+               'redundancy_manager', 'kinematics', 'mock_driver', 'hardware_interface')
+CONFIG_FILES = ('mechanism.yaml', 'trajectories.yaml', 'mock.yaml', 'testbed.yaml')
+LAUNCH_FILES = ('mock.launch.py', 'testbed.launch.py')
+
 # Build artifacts that must not appear in the source tree.
 ARTIFACT_NAMES = ('build', 'install', 'log', 'dist')
 
@@ -57,12 +63,16 @@ def test_colcon_build_installs_package(tmp_path):
     assert 'Finished <<< %s' % PACKAGE in proc.stdout, proc.stdout[-5000:]
 
     prefix = tmp_path / 'install' / PACKAGE
-    script = prefix / 'lib' / PACKAGE / 'rrr-accuracy-report'
-    assert script.is_file(), 'console script missing: %s' % script
-    assert os.access(script, os.X_OK), 'console script not executable: %s' % script
+    for name in EXECUTABLES:
+        script = prefix / 'lib' / PACKAGE / name
+        assert script.is_file(), 'console script missing: %s' % script
+        assert os.access(script, os.X_OK), 'console script not executable: %s' % script
     share = prefix / 'share' / PACKAGE
     assert (share / 'package.xml').is_file()
-    assert (share / 'config' / 'mechanism.yaml').is_file()
+    for name in CONFIG_FILES:
+        assert (share / 'config' / name).is_file(), 'config file missing: %s' % name
+    for name in LAUNCH_FILES:
+        assert (share / 'launch' / name).is_file(), 'launch file missing: %s' % name
     marker = prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' / PACKAGE
     assert marker.is_file(), 'ament index marker missing: %s' % marker
 

@@ -1,0 +1,60 @@
+"""
+Fixtures for the node tests: node processes and a monitor on a private rclpy context.
+
+Every node runs as its own OS process (``sys.executable -m rrr_redundancy.nodes.<name>``)
+with LOCALHOST discovery and the session's ROS_DOMAIN_ID (scripts/run-tests.sh sets it).
+:class:`rrr_redundancy.nodes.processes.ProcessGroup` stops them (SIGINT, SIGTERM, SIGKILL,
+bounded waits) and removes the Fast DDS segments they left in /dev/shm, on failure too.
+"""
+
+import os
+
+import pytest
+
+
+def _require_ros_env():
+    if not os.environ.get('ROS_DOMAIN_ID'):
+        pytest.skip('ROS_DOMAIN_ID is not set: run the node tests with scripts/run-tests.sh')
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+
+
+@pytest.fixture(scope='module')
+def ros_context():
+    """Yield a private, initialized rclpy context (shut down afterwards)."""
+    _require_ros_env()
+    import rclpy
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    try:
+        yield ctx
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+@pytest.fixture(scope='module')
+def process_group(tmp_path_factory):
+    """Yield a ProcessGroup whose processes are stopped and cleaned up at the end."""
+    _require_ros_env()
+    from rrr_redundancy.nodes.processes import ProcessGroup
+    group = ProcessGroup(log_dir=str(tmp_path_factory.mktemp('node_logs')))
+    try:
+        yield group
+    finally:
+        group.stop()
+
+
+def make_session(ctx, group, name='test_monitor'):
+    """Return a Session with a Monitor on ``ctx`` that checks the group's processes."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    from rrr_redundancy.nodes.monitor import Monitor, Session
+    mon = Monitor(name, context=ctx)
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(mon)
+    return Session(mon, executor, check=group.check_alive)
+
+
+def close_session(session):
+    """Shut the session's executor down and destroy its monitor."""
+    session.executor.shutdown()
+    session.mon.destroy_node()
