@@ -1,0 +1,175 @@
+"""
+Benchmark of the node suite at a 1 kHz setpoint rate, one OS process per node.
+
+For each strategy: t_I over a whole trajectory (1.5 s motion), planner at ``--rate`` Hz
+(default 1000), mock driver at ``--mock-rate`` (default 500; it only simulates and publishes
+the measurements, commands are taken on arrival). Measures
+
+* setpoints lost between the planner and the mock driver: the pose setpoints the planner
+  published during the run (counted by a lean monitor) against the distinct command stamps
+  the mock driver received (its diagnostics; a refusal of the kinematics gate counts as
+  lost);
+* latency from the /ee_pose_setpoint stamp to the receipt of the matching /actuator_setpoints
+  in the mock driver (p50, p99, max; measured by the mock driver itself, the first command of
+  each stamp), and the same at the lean monitor process;
+* CPU per node process (user + system time over the run's wall time, % of one core).
+
+Prints a Markdown table. Run: ``.venv/bin/python benchmarks/bench_nodes.py [--rate 1000]
+[--strategies discrete continuous] [--duration 1.5]`` (sets LOCALHOST discovery and a random
+ROS_DOMAIN_ID unless given).
+"""
+
+import argparse
+import os
+import random
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+
+def cpu_seconds(pid):
+    """Return user + system CPU seconds of a process (Linux /proc)."""
+    with open(f'/proc/{pid}/stat', encoding='utf-8') as fh:
+        fields = fh.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def main(argv=None):
+    """Run the benchmark and print the table."""
+    p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    p.add_argument('--rate', type=float, default=1000.0)
+    p.add_argument('--mock-rate', type=float, default=500.0)
+    p.add_argument('--duration', type=float, default=1.5)
+    p.add_argument('--strategies', nargs='+', default=['discrete', 'continuous'])
+    args = p.parse_args(argv)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(1, 101)))
+    os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='bench-nodes-log-'))
+
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PoseStamped
+    from rcl_interfaces.srv import SetParameters
+    import rclpy
+    from rclpy.parameter import Parameter
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+    from std_srvs.srv import Trigger
+
+    from rrr_redundancy.config import config_file
+    from rrr_redundancy.nodes.common import LATCHED_QOS
+    from rrr_redundancy.nodes.monitor import RECORD_QOS
+    from rrr_redundancy.nodes.processes import ProcessGroup
+    from rrr_redundancy.runtime.messages import status_values, to_ns
+    from rrr_redundancy.trajectories import load_trajectories
+
+    traj = load_trajectories(config_file('trajectories.yaml'), phi=0.0,
+                             duration=args.duration)['t_I']
+    v0 = traj.vertices[0]
+    group = ProcessGroup(log_dir=tempfile.mkdtemp(prefix='bench-nodes-'))
+    names = ('mock_driver', 'kinematics', 'redundancy_manager', 'trajectory_planner')
+    params = {'mock_driver': {'rate_hz': args.mock_rate,
+                              'initial_pose': [float(v0[0]), float(v0[1]), 0.0]},
+              'kinematics': {}, 'redundancy_manager': {'strategy': args.strategies[0]},
+              'trajectory_planner': {'rate_hz': args.rate, 'duration': args.duration}}
+    rows = []
+    rclpy.init()
+    node = None
+    try:
+        for n in names:
+            group.start(n, params[n])
+        node = rclpy.create_node('bench_nodes')
+        st = {'planner': None, 'diag': {}, 'rec': False, 'poses': [], 'acts': {}}
+
+        def on_pose(msg):
+            if st['rec']:
+                st['poses'].append(to_ns(msg.header.stamp))
+
+        def on_act(msg):
+            if st['rec']:
+                st['acts'].setdefault(to_ns(msg.header.stamp), time.time_ns())
+
+        def on_diag(msg):
+            for s in msg.status:
+                st['diag'][s.name] = status_values(s)
+        node.create_subscription(PoseStamped, '/ee_pose_setpoint', on_pose, RECORD_QOS)
+        node.create_subscription(JointState, '/actuator_setpoints', on_act, RECORD_QOS)
+        node.create_subscription(String, '/trajectory_planner/state',
+                                 lambda m: st.__setitem__('planner', m.data), LATCHED_QOS)
+        node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 50)
+        start = node.create_client(Trigger, '/trajectory_planner/start')
+        reset = node.create_client(Trigger, '/mock_driver/reset_statistics')
+        setp = node.create_client(SetParameters, '/redundancy_manager/set_parameters')
+
+        def spin_until(pred, timeout, what):
+            deadline = time.monotonic() + timeout
+            while not pred():
+                if time.monotonic() > deadline:
+                    raise TimeoutError(what)
+                rclpy.spin_once(node, timeout_sec=0.01)
+
+        def call(client, req):
+            spin_until(client.service_is_ready, 30.0, 'service')
+            fut = client.call_async(req)
+            spin_until(fut.done, 10.0, 'service answer')
+            return fut.result()
+
+        spin_until(lambda: st['planner'] is not None and 'mock_driver' in st['diag'], 30.0,
+                   'the suite')
+        pids = dict(zip(group.names, (pr.pid for pr in group.procs)))
+        for strategy in args.strategies:
+            req = SetParameters.Request()
+            req.parameters = [Parameter('strategy', value=strategy).to_parameter_msg()]
+            assert call(setp, req).results[0].successful
+            spin_until(lambda: st['planner'].split()[0] in ('idle', 'done'), 30.0, 'idle')
+            deadline = time.monotonic() + 1.0
+            spin_until(lambda: time.monotonic() > deadline, 2.0, 'settle')
+            call(reset, Trigger.Request())
+            st['poses'].clear()
+            st['acts'].clear()
+            st['rec'] = True
+            cpu0 = {n: cpu_seconds(pid) for n, pid in pids.items()}
+            t0 = time.monotonic()
+            assert call(start, Trigger.Request()).success
+            spin_until(lambda: st['planner'].startswith('running'), 30.0, 'running')
+            spin_until(lambda: st['planner'] == 'done', 60.0, 'done')
+            wall = time.monotonic() - t0
+            cpu = {n: 100.0 * (cpu_seconds(pid) - cpu0[n]) / wall for n, pid in pids.items()}
+            deadline = time.monotonic() + 0.3
+            spin_until(lambda: time.monotonic() > deadline, 2.0, 'tail')
+            st['rec'] = False
+            n_poses = len(st['poses'])
+            st['diag'].pop('mock_driver', None)
+            spin_until(lambda: 'mock_driver' in st['diag'], 5.0, 'mock diagnostics')
+            md = st['diag']['mock_driver']
+            lat = np.array([(st['acts'][s] - s) * 1e-6 for s in st['poses'] if s in st['acts']])
+            rows.append((strategy, n_poses, int(md['command_stamps']),
+                         n_poses - len(lat), float(md['latency_ms_p50']),
+                         float(md['latency_ms_p99']), float(md['latency_ms_max']),
+                         np.percentile(lat, 50), np.percentile(lat, 99), cpu, wall))
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        group.stop()
+
+    print(f'## Node suite: planner at {args.rate:g} Hz, mock driver at {args.mock_rate:g} Hz, '
+          f't_I, {args.duration:g} s motion, one process per node ({os.cpu_count()} cores)\n')
+    print('| strategy | pose setpoints | command stamps at mock_driver | lost at monitor | '
+          'latency at mock p50 / p99 / max [ms] | at monitor p50 / p99 [ms] | '
+          'CPU planner / manager / kinematics / mock [% of a core] | run [s] |')
+    print('|---|---:|---:|---:|---|---|---|---:|')
+    for s, n, stamps, lost, p50, p99, mx, m50, m99, cpu, wall in rows:
+        c = ' / '.join(f'{cpu[k]:.0f}' for k in (
+            'trajectory_planner', 'redundancy_manager', 'kinematics', 'mock_driver'))
+        print(f'| {s} | {n} | {stamps} | {lost} | {p50:.3f} / {p99:.3f} / {mx:.3f} | '
+              f'{m50:.3f} / {m99:.3f} | {c} | {wall:.2f} |')
+    print('\ncommand stamps at mock_driver count from the reset before the start to the end of '
+          'the run plus the time to read its diagnostics (it keeps receiving the final pose), '
+          'so it can exceed the pose setpoints counted during the run.')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
