@@ -621,6 +621,11 @@ class _Lattice:
             sl = slice(k0, min(k0 + 16, n_t))
             self.gamma[sl] = problem.feasible_gamma(self.pose[sl, None, :], self.delta[None, :])
 
+    def best_within(self, k: int, lo: float, hi: float) -> float:
+        """Return the lattice delta in [lo, hi] with the smallest gamma at step ``k``."""
+        inside = (self.delta >= lo) & (self.delta <= hi)
+        return float(self.delta[np.argmin(np.where(inside, self.gamma[k], np.inf))])
+
     def pointwise_optimum(self):
         """Return the pointwise optimal delta (n_t,): grid argmin with parabolic refinement."""
         g = self.gamma
@@ -789,14 +794,13 @@ class ContinuousOptimal(Strategy):
                  f'x {lat.h * 1e3:.2f} mm lattice']
         if not lo <= d0 <= hi:
             # the free start is beyond a singularity from the current delta: fix the start
-            i0 = int(np.argmin(np.where((lat.delta >= lo) & (lat.delta <= hi),
-                                        lat.gamma[0], np.inf)))
-            sol = lat.solve(self.free_reconfigurations, start_delta=float(lat.delta[i0]))
+            start = lat.best_within(0, lo, hi)
+            sol = lat.solve(self.free_reconfigurations, start_delta=start)
             if sol is None:
                 raise StrategyError(f'{self.name}: no feasible start reachable from delta = '
                                     f'{d:.4f} m without crossing a singularity; refused')
             g_star, pi, pj, moves = sol
-            notes.append(f'start fixed at delta = {lat.delta[i0]:.4f} m (the free optimum lies '
+            notes.append(f'start fixed at delta = {start:.4f} m (the free optimum lies '
                          f'beyond a singularity at the start pose)')
         segs = _segments_from_path(problem, lat, start_segment, lat.delta[pi],
                                    pj * lat.vstep, moves, d, self.name)
@@ -823,10 +827,7 @@ class ContinuousTracking(Strategy):
         act = problem.actuator
         target = lat.pointwise_optimum()
         lo, hi = problem.safe_interval(problem.trajectory.vertex_pose(start_segment), d)
-        first = float(np.clip(target[0], lo, hi))
-        if first != target[0]:
-            first = float(lat.delta[np.argmin(np.where((lat.delta >= lo) & (lat.delta <= hi),
-                                                       lat.gamma[0], np.inf))])
+        first = float(target[0]) if lo <= target[0] <= hi else lat.best_within(0, lo, hi)
         dt = problem.options.dt
         sub = max(int(round(lat.dt / dt)), 1)
         step = lat.dt / sub
@@ -851,10 +852,7 @@ class ContinuousTracking(Strategy):
                 seg = problem.trajectory.segments[start_segment + list(lat.k_vertex).index(k)]
                 pose = problem.trajectory.vertex_pose(seg.index)
                 vlo, vhi = problem.safe_interval(pose, x)
-                want = target[k]
-                if not vlo <= want <= vhi:
-                    inside = (lat.delta >= vlo) & (lat.delta <= vhi)
-                    want = float(lat.delta[np.argmin(np.where(inside, lat.gamma[k], np.inf))])
+                want = target[k] if vlo <= target[k] <= vhi else lat.best_within(k, vlo, vhi)
                 if abs(want - x) > problem.options.switch_tol:
                     moves[k] = (x, want)
                     x, v = want, 0.0

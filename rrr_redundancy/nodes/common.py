@@ -33,6 +33,15 @@ PATH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
+def finite_list(n: int):
+    """Return a parameter validator: a list of ``n`` finite numbers, else the reason."""
+    def check(v):
+        if len(v) == n and all(math.isfinite(x) for x in v):
+            return None
+        return f'needs {n} finite numbers'
+    return check
+
+
 class ParamNode(Node):
     """A Node with a compact way to declare validated parameters."""
 

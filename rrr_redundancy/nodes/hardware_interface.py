@@ -18,16 +18,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
 
-from .common import ParamNode, run, STREAM_QOS
+from .common import finite_list, ParamNode, run, STREAM_QOS
 from ..runtime.gates import JOINT_NAMES, SafetyGate
 from ..runtime.messages import joint_values, to_ns
-
-
-def _len(n):
-    def check(v):
-        return None if len(v) == n and all(math.isfinite(x) for x in v) else \
-            f'needs {n} finite numbers'
-    return check
 
 
 class HardwareInterface(ParamNode):
@@ -45,14 +38,14 @@ class HardwareInterface(ParamNode):
             'joints (same order)', read_only=True,
             validator=lambda v: None if len(v) == 4 else 'needs 4 names'))
         lower = self.param('lower', [-2 * math.pi] * 3 + [-0.5], 'position limits, lower',
-                           validator=_len(4), read_only=True)
+                           validator=finite_list(4), read_only=True)
         upper = self.param('upper', [2 * math.pi] * 3 + [0.5], 'position limits, upper',
-                           validator=_len(4), read_only=True)
+                           validator=finite_list(4), read_only=True)
         v_max = self.param('v_max', [20.0, 20.0, 20.0, 3.0], 'velocity limits',
-                           validator=_len(4), read_only=True)
+                           validator=finite_list(4), read_only=True)
         start_err = self.param('max_start_error', [0.02, 0.02, 0.02, 0.002], 'first command '
                                'after enabling: largest distance from the measured position',
-                               validator=_len(4), read_only=True)
+                               validator=finite_list(4), read_only=True)
         cmd_to = self.param('command_timeout', 0.1, 'command watchdog (s)', 0.001, 10.0,
                             read_only=True)
         state_to = self.param('state_timeout', 0.1, 'state watchdog (s)', 0.001, 10.0,

@@ -23,20 +23,13 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 
-from .common import ParamNode, run, STREAM_QOS
+from .common import finite_list, ParamNode, run, STREAM_QOS
 from ..config import config_file
 from ..mechanism import Mechanism
 from ..runtime.gates import IkGate, JOINT_NAMES
 from ..runtime.messages import joint_state, joint_values, planar, to_ns
 
 HELD_KEEPALIVE_NS = 50_000_000
-
-
-def _array_len(n):
-    def check(v):
-        return None if len(v) == n and all(math.isfinite(x) for x in v) else \
-            f'needs {n} finite numbers'
-    return check
 
 
 class Kinematics(ParamNode):
@@ -50,11 +43,11 @@ class Kinematics(ParamNode):
         det_hard = self.param('det_hard', 2e-3, 'hard lower limit of |det A| (the '
                               'strategies plan at >= 0.005)', 0.0, 1.0)
         lo = self.param('theta_min', [-2 * math.pi] * 3, 'lower limits of theta_1..3 (rad)',
-                        validator=_array_len(3))
+                        validator=finite_list(3))
         hi = self.param('theta_max', [2 * math.pi] * 3, 'upper limits of theta_1..3 (rad)',
-                        validator=_array_len(3))
+                        validator=finite_list(3))
         v_max = self.param('v_max', [20.0, 20.0, 20.0, 3.0], 'velocity limits of theta_1..3 '
-                           '(rad/s) and delta (m/s)', validator=_array_len(4))
+                           '(rad/s) and delta (m/s)', validator=finite_list(4))
         slack = self.param('step_slack', 5e-3, 'time (s) added to the stamp difference in '
                            'the step check (stream jitter)', 0.0, 1.0)
         self.mech = Mechanism.from_yaml(path)

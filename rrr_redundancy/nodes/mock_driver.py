@@ -21,19 +21,12 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
-from .common import ParamNode, run, STREAM_QOS
+from .common import finite_list, ParamNode, run, STREAM_QOS
 from ..config import config_file
 from ..mechanism import Mechanism
 from ..runtime.gates import JOINT_NAMES
 from ..runtime.messages import from_ns, joint_state, joint_values, pose_stamped, to_ns
 from ..runtime.mock import mechanism_points, MockActuators, RESOLUTION, singularity_colour
-
-
-def _len(n):
-    def check(v):
-        return None if len(v) == n and all(math.isfinite(x) for x in v) else \
-            f'needs {n} finite numbers'
-    return check
 
 
 class MockDriver(ParamNode):
@@ -50,19 +43,19 @@ class MockDriver(ParamNode):
             '(the robot stands at the start pose); false: at initial_pose', read_only=True)
         pose0 = self.param('initial_pose', [0.6, 0.34641016151377546, 0.0], 'pose (x m, y m, '
                            'phi rad) the actuators start at (IK), unless '
-                           'start_at_first_command', validator=_len(3), read_only=True)
+                           'start_at_first_command', validator=finite_list(3), read_only=True)
         delta0 = self.param('initial_delta', 0.0, 'delta (m) at start', -1.0, 1.0,
                             read_only=True)
         v_max = self.param('v_max', [20.0, 20.0, 20.0, 3.0], 'velocity limits (rad/s, m/s)',
-                           validator=_len(4), read_only=True)
+                           validator=finite_list(4), read_only=True)
         a_max = self.param('a_max_delta', 15.0, 'acceleration limit of delta (m/s^2)',
                            0.01, 1000.0, read_only=True)
         lower = self.param('lower', [-2 * math.pi] * 3 + [-0.5], 'position limits, lower',
-                           validator=_len(4), read_only=True)
+                           validator=finite_list(4), read_only=True)
         upper = self.param('upper', [2 * math.pi] * 3 + [0.5], 'position limits, upper',
-                           validator=_len(4), read_only=True)
+                           validator=finite_list(4), read_only=True)
         res = self.param('resolution', list(RESOLUTION), 'quantization of the measured '
-                         'positions (rad, m)', validator=_len(4), read_only=True)
+                         'positions (rad, m)', validator=finite_list(4), read_only=True)
         slack = self.param('step_slack', 5e-3, 'stream jitter slack (s)', 0.0, 1.0,
                            read_only=True)
         self.markers_rate = self.param('markers_rate_hz', 20.0, '/mechanism_markers rate '
