@@ -24,9 +24,16 @@ def test_step_gate_uses_stamps_and_an_older_reference():
     assert g.check(10 * MS, [0.011]) is not None          # 11 mm in 10 ms at 1 m/s
     assert g.check(10 * MS, [0.009]) is None
     g.accept(10 * MS, [0.009])
-    # same stamp again: checked against the older reference (stamp 0), not the last one
-    assert g.check(10 * MS, [0.0095]) is None
-    assert g.check(10 * MS, [0.0105]) is not None
+    # same stamp again: checked against the older reference (stamp 0) and, with dt = 0,
+    # against the last one: with no slack nothing may move at the same stamp
+    assert g.check(10 * MS, [0.009]) is None
+    assert g.check(10 * MS, [0.0095]) is not None
+    g2 = StepGate([1.0], slack=1e-3)
+    g2.accept(0, [0.0])
+    g2.accept(10 * MS, [0.009])
+    assert g2.check(10 * MS, [0.0095]) is None            # within 1 mm of the last, 11 of 0
+    assert g2.check(10 * MS, [0.0105]) is not None        # 1.5 mm from the last one
+    assert g2.check(10 * MS, [0.0079]) is not None        # 1.1 mm back from the last one
     assert 'older' in g.check(5 * MS, [0.009])
 
 

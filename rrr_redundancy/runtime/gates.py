@@ -5,7 +5,9 @@ Safety gates and watchdogs of the node suite (pure logic).
   ``v_max (dt + slack)`` per actuator, where ``dt`` is the difference of the setpoints' stamps
   and the reference is the last accepted vector with an older stamp (two vectors with the
   same stamp, e.g. a pose setpoint and the delta computed for it, are both checked against the
-  same reference). ``slack`` covers the scheduling jitter of the streams.
+  same reference), and by at most ``v_max slack`` from the last accepted one when it has the
+  same stamp: consecutive published vectors never step more than the limits allow.
+  ``slack`` covers the scheduling jitter of the streams.
 * :class:`IkGate`: the kinematics node's checks of one pose setpoint (finite, reachable,
   inside the delta stroke and the joint limits, ``|det A| >= det_hard``, and the step gate).
   The angles are unwrapped against the previous setpoint (continuous, multi-turn), so that
@@ -49,17 +51,21 @@ class StepGate:
         if self.last is not None and stamp_ns < self.last[0]:
             return (f'stamp {stamp_ns * 1e-9:.6f} s is older than the last setpoint '
                     f'({self.last[0] * 1e-9:.6f} s)')
-        ref = self._reference(stamp_ns)
-        if ref is None:
-            return None
-        dt = (stamp_ns - ref[0]) * 1e-9
-        step = np.abs(np.asarray(q, dtype=float) - ref[1])
-        allowed = self.v_max * (dt + self.slack)
-        bad = np.nonzero(step > allowed)[0]
-        if bad.size:
-            i = int(bad[0])
-            return (f'step of actuator {i + 1} is {step[i]:.6g} in {dt * 1e3:.2f} ms; the '
-                    f'velocity limit {self.v_max[i]:g}/s allows {allowed[i]:.6g}')
+        q = np.asarray(q, dtype=float)
+        refs = [self._reference(stamp_ns)]
+        if self.last is not None and stamp_ns == self.last[0]:
+            refs.append(self.last)
+        for ref in refs:
+            if ref is None:
+                continue
+            dt = (stamp_ns - ref[0]) * 1e-9
+            step = np.abs(q - ref[1])
+            allowed = self.v_max * (dt + self.slack)
+            bad = np.nonzero(step > allowed)[0]
+            if bad.size:
+                i = int(bad[0])
+                return (f'step of actuator {i + 1} is {step[i]:.6g} in {dt * 1e3:.2f} ms; the '
+                        f'velocity limit {self.v_max[i]:g}/s allows {allowed[i]:.6g}')
         return None
 
     def accept(self, stamp_ns: int, q):
