@@ -750,7 +750,7 @@ def _rest_moves(v_rest, g, minimax):
 
 
 def _segments_from_path(problem, lattice, start_segment, delta, velocity, moves,
-                        current_delta, name):
+                        current_delta):
     """Turn a lattice (or tracker) path into SegmentPlans with reconfigurations."""
     traj = problem.trajectory
     segs = []
@@ -803,7 +803,7 @@ class ContinuousOptimal(Strategy):
             notes.append(f'start fixed at delta = {start:.4f} m (the free optimum lies '
                          f'beyond a singularity at the start pose)')
         segs = _segments_from_path(problem, lat, start_segment, lat.delta[pi],
-                                   pj * lat.vstep, moves, d, self.name)
+                                   pj * lat.vstep, moves, d)
         return Plan(self.name, segs, notes)
 
 
@@ -868,7 +868,7 @@ class ContinuousTracking(Strategy):
             v = v1
         fine = _FineLattice(t_fine, lat.k_vertex * sub)
         segs = _segments_from_path(problem, fine, start_segment, pos, vel,
-                                   {k * sub: m for k, m in moves.items()}, d, self.name)
+                                   {k * sub: m for k, m in moves.items()}, d)
         return Plan(self.name, segs, [])
 
 
