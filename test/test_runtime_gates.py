@@ -151,3 +151,34 @@ def test_marker_geometry(mech):
     assert singularity_colour(0.0) == (1.0, 0.0, 0.0)
     assert singularity_colour(1.0) == (0.0, 1.0, 0.0)
     assert singularity_colour(math.nan) == (1.0, 0.0, 0.0)
+
+
+def test_follow_pose_keeps_the_assembly_mode_and_reaches_the_target():
+    from rrr_redundancy.runtime.mock import follow_pose
+    mech = Mechanism.paper(working_mode=('right',) * 3)
+    pose0 = np.array([0.39345, 0.66923, 0.0])     # t_I's start: two modes of this working mode
+    rng = np.random.default_rng(3)
+    tried = reached = 0
+    for _ in range(300):
+        d0, d1 = rng.uniform(-0.45, 0.45, 2)
+        target = pose0 + rng.uniform(-0.05, 0.05, 3) * [1, 1, 4]
+        th0, ok0 = mech.inverse_kinematics(pose0, d0)
+        th1, ok1 = mech.inverse_kinematics(target, d1)
+        if not (ok0.all() and ok1.all()):
+            continue
+        path = np.linspace(0, 1, 50)[:, None]
+        dets = mech.det_a(pose0 + path * (target - pose0), d0 + path[:, 0] * (d1 - d0))
+        if not np.all(np.sign(dets) == np.sign(dets[0])):
+            continue                 # the motion itself crosses a singularity
+        q0, q1 = np.append(th0, d0), np.append(th1, d1)
+        q1[:3] = q0[:3] + np.remainder(q1[:3] - q0[:3] + np.pi, 2 * np.pi) - np.pi
+        tried += 1
+        got = follow_pose(mech, q0, q1, tuple(pose0))
+        if got is None:
+            continue
+        assert mech.det_a(got, d1) * mech.det_a(pose0, d0) > 0      # same assembly mode
+        reached += np.abs(np.array(got) - target).max() < 1e-9
+    assert tried >= 50 and reached >= 0.9 * tried, (tried, reached)
+    # no motion: the same pose
+    q = np.append(mech.inverse_kinematics(pose0, 0.0)[0], 0.0)
+    assert follow_pose(mech, q, q, tuple(pose0)) == pytest.approx(tuple(pose0), abs=1e-9)

@@ -26,7 +26,8 @@ from ..config import config_file
 from ..mechanism import Mechanism
 from ..runtime.gates import JOINT_NAMES
 from ..runtime.messages import from_ns, joint_state, joint_values, pose_stamped, to_ns
-from ..runtime.mock import mechanism_points, MockActuators, RESOLUTION, singularity_colour
+from ..runtime.mock import (follow_pose, mechanism_points, MockActuators, RESOLUTION,
+                            singularity_colour)
 
 
 class MockDriver(ParamNode):
@@ -72,6 +73,7 @@ class MockDriver(ParamNode):
         self.act = MockActuators([*theta0, delta0], lower, upper, v_max, a_max, res, slack)
         self.dt = 1.0 / rate
         self.pose = tuple(pose0)
+        self.q_pose = self.act.measured()      # actuator positions of self.pose
         self.fk_failures = 0
         self.last_stamp = None
         self.latencies = collections.deque(maxlen=20000)
@@ -124,6 +126,7 @@ class MockDriver(ParamNode):
             if pose is not None:
                 self.pose = pose
             self.act.reset(q)
+            self.q_pose = self.act.measured()
             self.get_logger().info(f'actuators start at the first command {q}')
         now = self.now_ns()
         stamp = to_ns(msg.header.stamp)
@@ -139,13 +142,14 @@ class MockDriver(ParamNode):
         self.act.step(self.dt, now)
         q = self.act.measured()
         self.js_pub.publish(joint_state(JOINT_NAMES, q, self.act.vel, now))
-        pose = self.mech.forward_kinematics(q[:3], float(q[3]), guess=self.pose)
-        if not all(math.isfinite(v) for v in pose):
+        pose = follow_pose(self.mech, self.q_pose, q, self.pose)
+        if pose is None:
             pose = self.fk_fallback(q)
             if pose is None:
                 self.fk_failures += 1       # no assembly (inconsistent while slewing)
                 return
         self.pose = tuple(float(v) for v in pose)
+        self.q_pose = q.copy()
         stamp = self.act.applied_stamp if self.act.at_command else now
         self.pose_pub.publish(pose_stamped(self.pose, stamp))
 
@@ -180,9 +184,14 @@ class MockDriver(ParamNode):
             return None
         if len(modes) == 0:
             return None
+        # the assembly mode of the robot: the side of the type-2 loci where it was
+        sign = math.copysign(1.0, self.mech.det_a(self.pose, float(self.q_pose[3])))
+        same = [m for m in modes if self.mech.det_a(m, float(q[3])) * sign > 0.0]
+        if not same:
+            return None
         d = [math.hypot(m[0] - self.pose[0], m[1] - self.pose[1]) +
-             abs(math.remainder(m[2] - self.pose[2], 2 * math.pi)) for m in modes]
-        return modes[d.index(min(d))]
+             abs(math.remainder(m[2] - self.pose[2], 2 * math.pi)) for m in same]
+        return same[d.index(min(d))]
 
     def publish_markers(self):
         """Publish links, platform, rail and carriage, coloured by closeness to type 2."""

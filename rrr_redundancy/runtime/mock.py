@@ -136,6 +136,35 @@ class MockActuators:
         return np.where(r > 0, np.round(self.pos / np.where(r > 0, r, 1.0)) * r, self.pos)
 
 
+def follow_pose(mech, q_prev, q, pose_prev, max_step=0.02):
+    """
+    Return the pose of actuator positions ``q`` reached continuously from ``q_prev``.
+
+    Forward kinematics by continuation: Newton from ``pose_prev`` (the pose of ``q_prev``) at
+    sub-steps of at most ``max_step`` (rad or m) of the actuator motion, keeping the sign of
+    det A: a physical robot cannot jump to another assembly mode between two samples, while
+    plain Newton from the last pose can when the actuators moved far. None if the motion
+    leaves the workspace or crosses a type-2 singularity.
+    """
+    q_prev = np.asarray(q_prev, dtype=float)
+    q = np.asarray(q, dtype=float)
+    det0 = mech.det_a(pose_prev, float(q_prev[3]))
+    if not math.isfinite(det0) or det0 == 0.0:
+        return None
+    n = max(1, int(math.ceil(float(np.max(np.abs(q - q_prev))) / max_step)))
+    pose = tuple(pose_prev)
+    for i in range(1, n + 1):
+        qi = q_prev + (q - q_prev) * (i / n)
+        new = mech.forward_kinematics(qi[:3], float(qi[3]), guess=pose)
+        if not np.all(np.isfinite(new)):
+            return None
+        det = mech.det_a(new, float(qi[3]))
+        if not math.isfinite(det) or det * det0 <= 0.0:
+            return None
+        pose = tuple(float(v) for v in new)
+    return pose
+
+
 def mechanism_points(mech, theta, delta, pose):
     """
     Return base joints G (3, 2), elbows M (3, 2), platform points P (3, 2) for the markers.
