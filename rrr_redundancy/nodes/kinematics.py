@@ -11,8 +11,9 @@ pose setpoint (with the latest delta), and a delta setpoint stamped exactly like
 pose setpoint (the manager's delta for that tick, in continuous strategies). While the pose
 is held (two equal pose setpoints in a row, e.g. a reconfiguration), every delta setpoint
 (with its own stamp: the delta is what moves), and a pose setpoint only as a keep-alive when
-no delta setpoint came for 50 ms. Stamps never decrease (the larger of the input stamp and
-the last one).
+no delta setpoint came for 50 ms; a delta setpoint that arrives before the pose setpoint of
+its stamp waits for it (so a command never carries a held pose under a newer pose's stamp).
+Stamps never decrease (the larger of the input stamp and the last one).
 """
 
 from __future__ import annotations
@@ -92,7 +93,8 @@ class Kinematics(ParamNode):
         self.pose_held = pose == self.pose
         self.pose = pose
         self.pose_stamp = to_ns(msg.header.stamp)
-        if self.pose_held and self.pose_stamp - self.delta_stamp < HELD_KEEPALIVE_NS:
+        if self.pose_held and self.pose_stamp - self.delta_stamp < HELD_KEEPALIVE_NS and \
+                self.delta_stamp != self.pose_stamp:
             return                  # held pose: the delta stream drives (keep-alive if silent)
         self.solve(self.pose_stamp)
 
@@ -106,10 +108,12 @@ class Kinematics(ParamNode):
         self.delta_stamp = to_ns(msg.header.stamp)
         if self.pose is None:
             return
-        if self.pose_held:
+        if self.pose_held and self.delta_stamp <= self.pose_stamp:
             self.solve(self.delta_stamp)
         elif self.delta_stamp == self.pose_stamp:
             self.solve(self.pose_stamp)
+        # else: the delta of a pose setpoint not received yet; on_pose publishes it with that
+        # pose (never the held pose under a newer pose's stamp)
 
     def refuse(self, reason):
         """Count and report a refusal (throttled log)."""
