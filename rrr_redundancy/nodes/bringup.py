@@ -14,10 +14,9 @@ from __future__ import annotations
 
 import sys
 
-import rclpy
 from rclpy.utilities import remove_ros_args
 
-from .common import spin_nodes
+from .common import run
 from .hardware_interface import HardwareInterface
 from .kinematics import Kinematics
 from .mock_driver import MockDriver
@@ -36,20 +35,9 @@ def main(args=None):
         if '--ros-args' not in argv:
             argv.append('--ros-args')
         argv += ['--params-file', str(config_file(name))]
-    rclpy.init(args=argv)
-    nodes = []
-    try:
-        for cls in (TrajectoryPlanner, RedundancyManager, Kinematics,
-                    HardwareInterface if hardware else MockDriver):
-            nodes.append(cls())
-    except (ValueError, OSError) as exc:
-        print(f'rrr_bringup: {exc}', file=sys.stderr)
-        for n in nodes:
-            n.destroy_node()
-        rclpy.try_shutdown()
-        return 2
-    spin_nodes(nodes)
-    return 0
+    classes = (TrajectoryPlanner, RedundancyManager, Kinematics,
+               HardwareInterface if hardware else MockDriver)
+    return run(lambda: [cls() for cls in classes], argv)
 
 
 if __name__ == '__main__':
