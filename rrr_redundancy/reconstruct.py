@@ -46,10 +46,6 @@ class FitResult(NamedTuple):
     residual_pct: Dict[float, Tuple[Optional[float], Optional[float]]]
 
 
-def _side_samples(n):
-    return np.linspace(0.0, 1.0, n)
-
-
 def triangle_errors(mech, vertices, phis_deg=PHIS_DEG, n=60):
     """
     Return the 3RRR maxima of closed triangles, vectorized over a batch of triangles.
@@ -77,7 +73,7 @@ def triangle_errors(mech, vertices, phis_deg=PHIS_DEG, n=60):
 
     """
     v = np.asarray(vertices, dtype=float)
-    s = _side_samples(n)
+    s = np.linspace(0.0, 1.0, n)
     a = v
     b = np.roll(v, -1, axis=-2)
     pts = a[..., :, None, :] + s[:, None] * (b - a)[..., :, None, :]        # (..., 3, n, 2)

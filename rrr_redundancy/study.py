@@ -28,7 +28,7 @@ from .mechanism import Mechanism
 from .strategies import Problem, run_problem, StrategyError, StrategyOptions
 from .trajectories import load_trajectories
 
-__all__ = ['PAPER_ETA', 'PAPER_STRATEGIES', 'STUDY_STRATEGIES', 'Progress', 'main', 'run_study']
+__all__ = ['PAPER_STRATEGIES', 'PAPER_TABLE', 'STUDY_STRATEGIES', 'Progress', 'main', 'run_study']
 
 TRAJECTORIES = ('t_I', 't_II', 't_III')
 PHIS_DEG = (-40.0, 0.0, 40.0)
@@ -61,7 +61,6 @@ PAPER_TABLE = {
     ('t_III', 40.0): ((0.88, 0.53), [(19.0, 16.2), (18.7, 11.7), (18.7, 11.7), (3.3, 2.4),
                                      (15.8, 10.9)]),
 }
-PAPER_ETA = PAPER_TABLE
 
 
 class Progress:

@@ -26,8 +26,8 @@ from ..config import config_file
 from ..mechanism import Mechanism
 from ..runtime.gates import JOINT_NAMES
 from ..runtime.messages import from_ns, joint_state, joint_values, pose_stamped, to_ns
-from ..runtime.mock import (follow_pose, mechanism_points, MockActuators, RESOLUTION,
-                            singularity_colour)
+from ..runtime.mock import (follow_pose, mechanism_points, MockActuators, nearest_assembly,
+                            RESOLUTION, singularity_colour)
 
 
 class MockDriver(ParamNode):
@@ -157,41 +157,21 @@ class MockDriver(ParamNode):
         """
         Return the pose of the actuator positions q nearest the current pose estimate.
 
-        Among the assembly modes (all-modes FK) whose IK in the mechanism's working mode gives
-        q back (several can), the one nearest ``self.pose``; None if there is none.
+        Among the assembly modes whose IK in the mechanism's working mode gives q back
+        (several can), the one nearest ``self.pose``; None if there is none.
         """
-        try:
-            modes = self.mech.forward_kinematics(q[:3], float(q[3]))
-        except ValueError:
-            return None
-        best, dist = None, math.inf
-        for m in modes:
+        def gives_q_back(m):
             theta, ok = self.mech.inverse_kinematics(m, float(q[3]))
-            if not ok.all() or max(abs(math.remainder(a - b, 2 * math.pi))
-                                   for a, b in zip(theta, q[:3])) > 1e-6:
-                continue
-            d = math.hypot(m[0] - self.pose[0], m[1] - self.pose[1]) + \
-                abs(math.remainder(m[2] - self.pose[2], 2 * math.pi))
-            if d < dist:
-                best, dist = tuple(float(v) for v in m), d
-        return best
+            return ok.all() and max(abs(math.remainder(a - b, 2 * math.pi))
+                                    for a, b in zip(theta, q[:3])) <= 1e-6
+        return nearest_assembly(self.mech, q, self.pose, gives_q_back)
 
     def fk_fallback(self, q):
-        """Return the assembly mode nearest the previous pose (all-modes FK), or None."""
-        try:
-            modes = self.mech.forward_kinematics(q[:3], float(q[3]))
-        except ValueError:
-            return None
-        if len(modes) == 0:
-            return None
+        """Return the assembly mode nearest the previous pose on its side of the loci, or None."""
         # the assembly mode of the robot: the side of the type-2 loci where it was
         sign = math.copysign(1.0, self.mech.det_a(self.pose, float(self.q_pose[3])))
-        same = [m for m in modes if self.mech.det_a(m, float(q[3])) * sign > 0.0]
-        if not same:
-            return None
-        d = [math.hypot(m[0] - self.pose[0], m[1] - self.pose[1]) +
-             abs(math.remainder(m[2] - self.pose[2], 2 * math.pi)) for m in same]
-        return same[d.index(min(d))]
+        return nearest_assembly(self.mech, q, self.pose,
+                                lambda m: self.mech.det_a(m, float(q[3])) * sign > 0.0)
 
     def publish_markers(self):
         """Publish links, platform, rail and carriage, coloured by closeness to type 2."""

@@ -165,6 +165,28 @@ def follow_pose(mech, q_prev, q, pose_prev, max_step=0.02):
     return pose
 
 
+def nearest_assembly(mech, q, pose, accept=None):
+    """
+    Return the assembly mode of actuator positions ``q`` nearest ``pose``, or None.
+
+    All assembly modes come from the all-modes forward kinematics; ``accept(mode)`` may
+    exclude some. The distance is |dx, dy| + |dphi| (phi wrapped).
+    """
+    try:
+        modes = mech.forward_kinematics(q[:3], float(q[3]))
+    except ValueError:
+        return None
+    best, dist = None, math.inf
+    for m in modes:
+        if accept is not None and not accept(m):
+            continue
+        d = math.hypot(m[0] - pose[0], m[1] - pose[1]) + \
+            abs(math.remainder(m[2] - pose[2], 2 * math.pi))
+        if d < dist:
+            best, dist = tuple(float(v) for v in m), d
+    return best
+
+
 def mechanism_points(mech, theta, delta, pose):
     """
     Return base joints G (3, 2), elbows M (3, 2), platform points P (3, 2) for the markers.
