@@ -65,7 +65,7 @@ def test_study_records_follow_the_json_contract(tmp_path, capsys):
     assert base['singular'] is True and base['max_dxy_mm'] == 'Infinity'
     disc = rec[(-40.0, 'discrete')]
     assert disc['singular'] is False and disc['eta_dxy_pct'] is None
-    assert len(disc['deltas']) == 3 and disc['switches'] >= 0
+    assert len(disc['deltas']) == 3 and isinstance(disc['switches'], int)
     assert rec[(0.0, 'continuous_optimal')]['deltas'] is None
     # eta recomputed from the absolute values
     d0, b0 = rec[(0.0, 'discrete')], rec[(0.0, 'none')]
