@@ -43,6 +43,9 @@ def main(argv=None):
     p.add_argument('--mock-rate', type=float, default=500.0)
     p.add_argument('--duration', type=float, default=1.5)
     p.add_argument('--strategies', nargs='+', default=['discrete', 'continuous'])
+    p.add_argument('--no-monitor', action='store_true',
+                   help='no monitor subscriptions to the 1 kHz streams (one consumer less on '
+                        'the two cores): latency from the mock driver only, no loss count')
     args = p.parse_args(argv)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(1, 101)))
@@ -52,6 +55,7 @@ def main(argv=None):
     from geometry_msgs.msg import PoseStamped
     from rcl_interfaces.srv import SetParameters
     import rclpy
+    from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
     from sensor_msgs.msg import JointState
     from std_msgs.msg import String
@@ -80,6 +84,8 @@ def main(argv=None):
         for n in names:
             group.start(n, params[n])
         node = rclpy.create_node('bench_nodes')
+        executor = EventsExecutor()         # the lean monitor: ~12 % of a core at 2 kHz
+        executor.add_node(node)
         st = {'planner': None, 'diag': {}, 'rec': False, 'poses': [], 'acts': {}}
 
         def on_pose(msg):
@@ -93,8 +99,9 @@ def main(argv=None):
         def on_diag(msg):
             for s in msg.status:
                 st['diag'][s.name] = status_values(s)
-        node.create_subscription(PoseStamped, '/ee_pose_setpoint', on_pose, RECORD_QOS)
-        node.create_subscription(JointState, '/actuator_setpoints', on_act, RECORD_QOS)
+        if not args.no_monitor:
+            node.create_subscription(PoseStamped, '/ee_pose_setpoint', on_pose, RECORD_QOS)
+            node.create_subscription(JointState, '/actuator_setpoints', on_act, RECORD_QOS)
         node.create_subscription(String, '/trajectory_planner/state',
                                  lambda m: st.__setitem__('planner', m.data), LATCHED_QOS)
         node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 50)
@@ -107,7 +114,7 @@ def main(argv=None):
             while not pred():
                 if time.monotonic() > deadline:
                     raise TimeoutError(what)
-                rclpy.spin_once(node, timeout_sec=0.01)
+                executor.spin_once(timeout_sec=0.01)
 
         def call(client, req):
             spin_until(client.service_is_ready, 30.0, 'service')
@@ -144,10 +151,11 @@ def main(argv=None):
             spin_until(lambda: 'mock_driver' in st['diag'], 5.0, 'mock diagnostics')
             md = st['diag']['mock_driver']
             lat = np.array([(st['acts'][s] - s) * 1e-6 for s in st['poses'] if s in st['acts']])
-            rows.append((strategy, n_poses, int(md['command_stamps']),
-                         n_poses - len(lat), float(md['latency_ms_p50']),
-                         float(md['latency_ms_p99']), float(md['latency_ms_max']),
-                         np.percentile(lat, 50), np.percentile(lat, 99), cpu, wall))
+            mon = (n_poses - len(lat), np.percentile(lat, 50), np.percentile(lat, 99)) \
+                if len(lat) else None
+            rows.append((strategy, n_poses, int(md['command_stamps']), mon,
+                         float(md['latency_ms_p50']), float(md['latency_ms_p99']),
+                         float(md['latency_ms_max']), cpu, wall))
     finally:
         if node is not None:
             node.destroy_node()
@@ -160,11 +168,12 @@ def main(argv=None):
           'latency at mock p50 / p99 / max [ms] | at monitor p50 / p99 [ms] | '
           'CPU planner / manager / kinematics / mock [% of a core] | run [s] |')
     print('|---|---:|---:|---:|---|---|---|---:|')
-    for s, n, stamps, lost, p50, p99, mx, m50, m99, cpu, wall in rows:
+    for s, n, stamps, mon, p50, p99, mx, cpu, wall in rows:
         c = ' / '.join(f'{cpu[k]:.0f}' for k in (
             'trajectory_planner', 'redundancy_manager', 'kinematics', 'mock_driver'))
-        print(f'| {s} | {n} | {stamps} | {lost} | {p50:.3f} / {p99:.3f} / {mx:.3f} | '
-              f'{m50:.3f} / {m99:.3f} | {c} | {wall:.2f} |')
+        lost, at_mon = (f'{mon[0]}', f'{mon[1]:.3f} / {mon[2]:.3f}') if mon else ('-', '-')
+        print(f'| {s} | {n or "-"} | {stamps} | {lost} | {p50:.3f} / {p99:.3f} / {mx:.3f} | '
+              f'{at_mon} | {c} | {wall:.2f} |')
     print('\ncommand stamps at mock_driver count from the reset before the start to the end of '
           'the run plus the time to read its diagnostics (it keeps receiving the final pose), '
           'so it can exceed the pose setpoints counted during the run.')

@@ -1,5 +1,5 @@
 """
-rrr_bringup: the whole suite with the mock driver in one process (one SingleThreadedExecutor).
+rrr_bringup: the whole suite with the mock driver in one process (one executor, see common.run).
 
 For machines without ``ros2 launch``. Parameters come from the ROS arguments, by default
 ``--params-file`` the installed config/mock.yaml (each node reads its own section):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import sys
 from typing import Callable, Dict, List, Optional
 
@@ -12,9 +13,11 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 SetParametersResult)
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from ..runtime.messages import status
 
@@ -108,8 +111,28 @@ def finite_positive(value) -> Optional[str]:
         else 'must be a positive finite number'
 
 
+#: the executor of the node processes: ``events`` (default) or ``single``
+EXECUTOR_ENV = 'RRR_EXECUTOR'
+
+
+def executor_kind() -> str:
+    """
+    Return the executor the node processes use, from the environment (``RRR_EXECUTOR``).
+
+    ``events``: rclpy's EventsExecutor (C++; a third of the CPU per message of the
+    SingleThreadedExecutor in rclpy 7.1, measured in benchmarks/bench_nodes.py); ``single``:
+    the SingleThreadedExecutor. Both run every callback on the main thread, one at a time.
+    """
+    kind = os.environ.get(EXECUTOR_ENV, 'events')
+    if kind not in ('events', 'single'):
+        raise ValueError(f'{EXECUTOR_ENV}={kind!r}: must be "events" or "single"')
+    return kind
+
+
 def spin_nodes(nodes, args=None):
-    """Spin nodes in one SingleThreadedExecutor until shutdown; clean exit on SIGINT/TERM."""
+    """Spin nodes until SIGINT/SIGTERM in the executor of :func:`executor_kind`."""
+    if executor_kind() == 'events':
+        return spin_events(nodes)
     executor = SingleThreadedExecutor()
     for n in nodes:
         executor.add_node(n)
@@ -124,9 +147,39 @@ def spin_nodes(nodes, args=None):
         rclpy.try_shutdown()
 
 
+def spin_events(nodes):
+    """Spin in the EventsExecutor until SIGINT/SIGTERM (own handlers, checked every 0.1 s)."""
+    stop = []
+
+    def on_signal(signum, frame):
+        stop.append(signum)
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    executor = EventsExecutor()
+    for n in nodes:
+        executor.add_node(n)
+    try:
+        while not stop and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        for n in nodes:
+            n.destroy_node()
+        rclpy.try_shutdown()
+
+
 def run(node_factory, args=None):
     """Run the nodes made by ``node_factory()`` (returns one node or a list) as a process."""
-    rclpy.init(args=args)
+    try:
+        events = executor_kind() == 'events'
+    except ValueError as exc:
+        print(f'{os.path.basename(sys.argv[0])}: {exc}', file=sys.stderr)
+        return 2
+    # the EventsExecutor does not wake on rclpy's signal handling: spin_events has its own
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO if events
+               else SignalHandlerOptions.ALL)
     nodes = []
     try:
         made = node_factory()

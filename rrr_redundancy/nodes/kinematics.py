@@ -6,14 +6,11 @@ theta_1, theta_2, theta_3, delta) after the checks of
 :class:`rrr_redundancy.runtime.gates.IkGate`. A refused setpoint publishes nothing (the
 driver holds the last safe one) and is reported on /diagnostics.
 
-Which input publishes (at most two setpoints per planner tick): while the pose moves, every
-pose setpoint (with the latest delta), and a delta setpoint stamped exactly like the latest
-pose setpoint (the manager's delta for that tick, in continuous strategies). While the pose
-is held (two equal pose setpoints in a row, e.g. a reconfiguration), every delta setpoint
-(with its own stamp: the delta is what moves), and a pose setpoint only as a keep-alive when
-no delta setpoint came for 50 ms; a delta setpoint that arrives before the pose setpoint of
-its stamp waits for it (so a command never carries a held pose under a newer pose's stamp).
-Stamps never decrease (the larger of the input stamp and the last one).
+Exactly one actuator setpoint per pose setpoint, with its stamp, in stamp order: while the
+manager streams delta (every tick), a pose setpoint waits for the delta setpoint of its
+stamp; otherwise it goes with the latest delta (:class:`rrr_redundancy.runtime.pairing.
+SetpointPairing`). A delta setpoint alone publishes nothing: without pose setpoints (the
+planner is gone) the driver keeps the last setpoint and nothing is extrapolated.
 """
 
 from __future__ import annotations
@@ -28,9 +25,8 @@ from .common import finite_list, ParamNode, run, STREAM_QOS
 from ..config import config_file
 from ..mechanism import Mechanism
 from ..runtime.gates import IkGate, JOINT_NAMES
-from ..runtime.messages import joint_state, joint_values, planar, to_ns
-
-HELD_KEEPALIVE_NS = 50_000_000
+from ..runtime.messages import joint_state, joint_values, planar_checked, to_ns
+from ..runtime.pairing import SetpointPairing
 
 
 class Kinematics(ParamNode):
@@ -56,14 +52,7 @@ class Kinematics(ParamNode):
         self.pub = self.create_publisher(JointState, '/actuator_setpoints', STREAM_QOS)
         self.create_subscription(PoseStamped, '/ee_pose_setpoint', self.on_pose, STREAM_QOS)
         self.create_subscription(JointState, '/delta_setpoint', self.on_delta, STREAM_QOS)
-        self.pose = None
-        self.pose_stamp = None
-        self.pose_held = False
-        self.delta_stamp = 0
-        self.stamp = 0
-        self.delta = None
-        self.published_delta = None
-        self.delta_vel = 0.0
+        self.pairing = SetpointPairing()
         self.published = 0
         self.refused = 0
         self.last_refusal = ''
@@ -88,32 +77,25 @@ class Kinematics(ParamNode):
         return None
 
     def on_pose(self, msg: PoseStamped):
-        """Solve for a new pose setpoint."""
-        pose = planar(msg.pose)
-        self.pose_held = pose == self.pose
-        self.pose = pose
-        self.pose_stamp = to_ns(msg.header.stamp)
-        if self.pose_held and self.pose_stamp - self.delta_stamp < HELD_KEEPALIVE_NS and \
-                self.delta_stamp != self.pose_stamp:
-            return                  # held pose: the delta stream drives (keep-alive if silent)
-        self.solve(self.pose_stamp)
+        """Pair a new pose setpoint with its delta and solve."""
+        stamp = to_ns(msg.header.stamp)
+        if self.pairing.is_stale(stamp):
+            self.refuse(f'/ee_pose_setpoint stamp {stamp * 1e-9:.6f} s is not newer than the '
+                        f'last one')
+            return
+        pose, why = planar_checked(msg)
+        if why:
+            self.refuse(f'/ee_pose_setpoint refused: {why}')
+            return
+        self.solve(self.pairing.on_pose(pose, stamp))
 
     def on_delta(self, msg: JointState):
-        """Take a new delta setpoint."""
+        """Take a new delta setpoint (solves the pose setpoint waiting for it)."""
         vals = joint_values(msg, ('delta',))
         if vals is None:
             self.refuse(f'/delta_setpoint without "delta": names {list(msg.name)}')
             return
-        self.delta, self.delta_vel = vals['delta']
-        self.delta_stamp = to_ns(msg.header.stamp)
-        if self.pose is None:
-            return
-        if self.pose_held and self.delta_stamp <= self.pose_stamp:
-            self.solve(self.delta_stamp)
-        elif self.delta_stamp == self.pose_stamp:
-            self.solve(self.pose_stamp)
-        # else: the delta of a pose setpoint not received yet; on_pose publishes it with that
-        # pose (never the held pose under a newer pose's stamp)
+        self.solve(self.pairing.on_delta(*vals['delta'], to_ns(msg.header.stamp)))
 
     def refuse(self, reason):
         """Count and report a refusal (throttled log)."""
@@ -122,22 +104,18 @@ class Kinematics(ParamNode):
             self.get_logger().warning(f'setpoint refused: {reason}')
         self.last_refusal = reason
 
-    def solve(self, stamp):
-        """Run the gate and publish the actuator setpoint with this stamp."""
-        if self.pose is None or self.delta is None:
-            return
-        stamp = max(stamp, self.stamp)
-        res = self.gate.solve(self.pose, self.delta, stamp)
-        if not res.ok:
-            self.refuse(res.reason)
-            return
-        self.last = res
-        self.min_det = min(self.min_det, abs(res.det_a))
-        self.pub.publish(joint_state(JOINT_NAMES, [*res.theta, self.delta],
-                                     [0.0, 0.0, 0.0, self.delta_vel], stamp))
-        self.stamp = stamp
-        self.published_delta = self.delta
-        self.published += 1
+    def solve(self, pairs):
+        """Run the gate on each pair and publish the actuator setpoints it passes."""
+        for pair in pairs:
+            res = self.gate.solve(pair.pose, pair.delta, pair.stamp_ns)
+            if not res.ok:
+                self.refuse(res.reason)
+                continue
+            self.last = res
+            self.min_det = min(self.min_det, abs(res.det_a))
+            self.pub.publish(joint_state(JOINT_NAMES, [*res.theta, pair.delta],
+                                         [0.0, 0.0, 0.0, pair.delta_velocity], pair.stamp_ns))
+            self.published += 1
 
     def publish_diagnostics(self):
         """Publish gamma, |det A|, the predicted errors of the last setpoint, the counters."""

@@ -17,6 +17,7 @@ import math
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Point, PoseStamped
+import numpy as np
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
@@ -142,7 +143,8 @@ class MockDriver(ParamNode):
         self.act.step(self.dt, now)
         q = self.act.measured()
         self.js_pub.publish(joint_state(JOINT_NAMES, q, self.act.vel, now))
-        pose = follow_pose(self.mech, self.q_pose, q, self.pose)
+        moved = bool(np.any(q != self.q_pose))
+        pose = follow_pose(self.mech, self.q_pose, q, self.pose) if moved else self.pose
         if pose is None:
             pose = self.fk_fallback(q)
             if pose is None:

@@ -68,6 +68,30 @@ def planar(pose: Pose) -> Tuple[float, float, float]:
     return (pose.position.x, pose.position.y, quaternion_to_yaw(pose.orientation))
 
 
+def planar_checked(msg, tol: float = 1e-6):
+    """
+    Return ((x, y, phi), None) of a geometry_msgs/PoseStamped, or (None, reason).
+
+    Refused: a frame other than ``base``; non-finite numbers; z, or a rotation about x or y,
+    above ``tol`` (m, rad); a quaternion whose norm is off 1 by more than ``tol``.
+    """
+    if msg.header.frame_id != FRAME:
+        return None, f'frame_id {msg.header.frame_id!r} is not {FRAME!r}'
+    p, q = msg.pose.position, msg.pose.orientation
+    values = (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
+    if not all(math.isfinite(v) for v in values):
+        return None, f'non-finite pose {values}'
+    if abs(p.z) > tol:
+        return None, f'position.z = {p.z!r} m: the pose must be planar (z = 0)'
+    if abs(q.x) > tol or abs(q.y) > tol:
+        return None, f'orientation ({q.x!r}, {q.y!r}, {q.z!r}, {q.w!r}) is not a rotation ' \
+                     f'about z'
+    norm = math.sqrt(q.z * q.z + q.w * q.w)
+    if abs(norm - 1.0) > tol:
+        return None, f'orientation quaternion norm {norm!r} is not 1'
+    return planar(msg.pose), None
+
+
 def path_msg(times: Iterable[float], poses: Sequence, stamp_ns: int,
              frame: str = FRAME) -> Path:
     """Return a nav_msgs/Path; each pose stamped with its planned motion time from the start."""

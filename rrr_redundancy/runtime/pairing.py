@@ -1,0 +1,103 @@
+"""
+Pairing of pose setpoints with delta setpoints in the kinematics node (pure logic).
+
+The planner streams one pose setpoint per tick; the redundancy manager answers ticks with a
+delta setpoint carrying the same stamp, either at every tick (while delta moves: continuous
+strategies in motion, reconfigurations) or only now and then as a keep-alive. The kinematics
+node publishes **exactly one actuator setpoint per pose setpoint, with its stamp**, in stamp
+order:
+
+* while the manager streams (it answered the two previous ticks), a pose setpoint waits for
+  the delta setpoint of its stamp and goes out with it; if that delta has not come when the
+  next pose setpoint arrives, it goes out with the latest delta (and the stream counts as
+  ended);
+* otherwise it goes out at once with the latest delta;
+* a delta setpoint that arrives before the pose setpoint of its stamp is kept for it.
+
+So a pose and the delta computed for it are never split over two setpoints while delta
+moves, no stamp is published twice, and a delta setpoint alone (no pose setpoint, e.g. the
+planner is gone) publishes nothing.
+"""
+
+from __future__ import annotations
+
+from typing import Dict, List, NamedTuple, Optional, Tuple
+
+#: delta setpoints kept ahead of their pose setpoint (a few ticks are plenty)
+MAX_EARLY = 16
+
+
+class Pair(NamedTuple):
+    """One actuator setpoint to solve: pose (x m, y m, phi rad), delta (m), its velocity."""
+
+    pose: Tuple[float, float, float]
+    delta: float
+    delta_velocity: float
+    stamp_ns: int
+
+
+class SetpointPairing:
+    """Turn the pose and delta setpoint streams into one :class:`Pair` per pose setpoint."""
+
+    def __init__(self):
+        self.delta: Optional[Tuple[float, float]] = None   # latest (delta, velocity)
+        self.pending: Optional[Tuple[Tuple[float, float, float], int]] = None
+        self.early: Dict[int, Tuple[float, float]] = {}
+        self.pose_stamps: List[int] = []                   # the last two pose stamps
+        self.answered = 0        # consecutive pose stamps the manager answered
+        self.last_stamp: Optional[int] = None
+
+    @property
+    def streaming(self) -> bool:
+        """Return True when the manager answered the two previous ticks."""
+        return self.answered >= 2
+
+    def is_stale(self, stamp_ns: int) -> bool:
+        """Return True if a pose setpoint with this stamp is not newer than the last one."""
+        last = self.pose_stamps[-1] if self.pose_stamps else None
+        return last is not None and stamp_ns <= last
+
+    def _pair(self, pose, stamp, delta) -> List[Pair]:
+        if delta is None:
+            return []                          # no delta yet: nothing can be solved
+        self.last_stamp = stamp
+        return [Pair(pose, delta[0], delta[1], stamp)]
+
+    def on_pose(self, pose: Tuple[float, float, float], stamp_ns: int) -> List[Pair]:
+        """Take a pose setpoint; return the pairs to solve now (0, 1 or 2)."""
+        out: List[Pair] = []
+        if self.is_stale(stamp_ns):
+            return out                         # refused by the caller (is_stale)
+        if self.pending is not None:           # its delta did not come in time
+            out += self._pair(*self.pending, self.delta)
+            self.pending = None
+            self.answered = 0
+        self.pose_stamps = (self.pose_stamps + [stamp_ns])[-2:]
+        older = sorted(s for s in self.early if s < stamp_ns)
+        for s in older:                        # deltas for poses that never came: the
+            self.delta = self.early.pop(s)     # newest is the latest delta
+        if stamp_ns in self.early:
+            self.delta = self.early.pop(stamp_ns)
+            self.answered += 1
+            out += self._pair(pose, stamp_ns, self.delta)
+        elif self.streaming:
+            self.pending = (pose, stamp_ns)
+        else:
+            out += self._pair(pose, stamp_ns, self.delta)
+        return out
+
+    def on_delta(self, delta: float, velocity: float, stamp_ns: int) -> List[Pair]:
+        """Take a delta setpoint; return the pairs to solve now (0 or 1)."""
+        if self.pending is not None and stamp_ns == self.pending[1]:
+            self.delta = (delta, velocity)
+            self.answered += 1
+            pose, stamp = self.pending
+            self.pending = None
+            return self._pair(pose, stamp, self.delta)
+        if not self.pose_stamps or stamp_ns > self.pose_stamps[-1]:
+            if len(self.early) < MAX_EARLY:    # ahead of its pose setpoint
+                self.early[stamp_ns] = (delta, velocity)
+            return []
+        self.delta = (delta, velocity)         # for a pose already sent: the next one's
+        self.answered = self.answered + 1 if stamp_ns == self.pose_stamps[-1] else 0
+        return []

@@ -1,0 +1,96 @@
+"""Pairing of pose and delta setpoints in the kinematics node (pure logic, no ROS)."""
+
+from hypothesis import given, settings, strategies as st
+
+from rrr_redundancy.runtime.pairing import SetpointPairing
+
+MS = 1_000_000
+
+
+def pose(k):
+    """Return a distinct pose for tick k."""
+    return (0.5 + 1e-4 * k, 0.3, 0.0)
+
+
+def test_before_any_delta_nothing_is_solved():
+    p = SetpointPairing()
+    assert p.on_pose(pose(0), 0) == []
+    assert p.on_delta(0.01, 0.0, 0) == []          # for a pose already gone: the next one's
+    assert [x.delta for x in p.on_pose(pose(1), MS)] == [0.01]
+
+
+def test_without_a_delta_stream_each_pose_goes_at_once_with_the_latest_delta():
+    p = SetpointPairing()
+    p.on_delta(0.02, 0.0, 0)                         # ahead of any pose: kept for stamp 0
+    out = [x for k in range(5) for x in p.on_pose(pose(k), k * MS)]
+    assert [x.stamp_ns for x in out] == [k * MS for k in range(5)]
+    assert all(x.delta == 0.02 for x in out)
+
+
+def test_a_streamed_delta_goes_with_the_pose_of_its_stamp():
+    p = SetpointPairing()
+    p.on_delta(0.0, 0.0, 0)
+    out = []
+    for k in range(10):
+        out += p.on_pose(pose(k), k * MS)
+        out += p.on_delta(1e-3 * k, 1.0, k * MS)    # the manager answers every tick
+    assert [x.stamp_ns for x in out] == [k * MS for k in range(10)]
+    # the first two ticks go before the stream is recognised; from then on pose k has delta k
+    assert [x.delta for x in out[2:]] == [1e-3 * k for k in range(2, 10)]
+
+
+def test_an_early_delta_waits_for_its_pose():
+    p = SetpointPairing()
+    p.on_delta(0.0, 0.0, 0)
+    p.on_pose(pose(0), 0)
+    assert p.on_delta(0.005, 0.0, MS) == []
+    assert [(x.delta, x.stamp_ns) for x in p.on_pose(pose(1), MS)] == [(0.005, MS)]
+
+
+def test_a_missing_delta_releases_the_waiting_pose_at_the_next_pose():
+    p = SetpointPairing()
+    p.on_delta(0.0, 0.0, 0)
+    for k in range(3):
+        p.on_pose(pose(k), k * MS)
+        p.on_delta(1e-3 * k, 0.0, k * MS)
+    assert p.streaming
+    assert p.on_pose(pose(3), 3 * MS) == []          # waits for delta 3, which never comes
+    out = p.on_pose(pose(4), 4 * MS)
+    assert [(x.stamp_ns, x.delta) for x in out] == [(3 * MS, 2e-3), (4 * MS, 2e-3)]
+    assert not p.streaming
+
+
+def test_a_delta_alone_publishes_nothing():
+    p = SetpointPairing()
+    p.on_delta(0.0, 0.0, 0)
+    p.on_pose(pose(0), 0)
+    assert all(p.on_delta(0.01 * k, 0.0, (10 + k) * MS) == [] for k in range(100))
+
+
+def test_stale_pose_stamps_are_flagged():
+    p = SetpointPairing()
+    p.on_delta(0.0, 0.0, 0)
+    p.on_pose(pose(0), 5 * MS)
+    assert p.is_stale(5 * MS) and p.is_stale(4 * MS) and not p.is_stale(6 * MS)
+    assert p.on_pose(pose(1), 4 * MS) == []
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(st.booleans(), st.integers(-2, 3), st.booleans()), max_size=80))
+def test_every_pose_goes_out_once_in_stamp_order(events):
+    """Any interleaving: each pose stamp at most once, increasing, none lost but the last."""
+    p = SetpointPairing()
+    p.on_delta(0.0, 0.0, 0)
+    out, sent, k = [], [], 0
+    for is_pose, offset, answer in events:
+        if is_pose:
+            k += 1
+            sent.append(k * MS)
+            out += p.on_pose(pose(k), k * MS)
+        if answer:
+            out += p.on_delta(1e-3 * k, 0.0, (k + offset) * MS)
+    stamps = [x.stamp_ns for x in out]
+    assert stamps == sorted(set(stamps))
+    assert set(stamps) <= set(sent)
+    assert set(sent) - set(stamps) <= {sent[-1]} if sent else not stamps
+    assert all(x.pose == pose(x.stamp_ns // MS) for x in out)
