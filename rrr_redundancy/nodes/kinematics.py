@@ -24,7 +24,7 @@ from sensor_msgs.msg import JointState
 from .common import finite_list, ParamNode, run, STREAM_QOS
 from ..config import config_file
 from ..mechanism import Mechanism
-from ..runtime.gates import IkGate, JOINT_NAMES
+from ..runtime.gates import IkGate, JOINT_NAMES, Watchdog
 from ..runtime.messages import joint_state, joint_values, planar_checked, to_ns
 from ..runtime.pairing import SetpointPairing
 
@@ -47,12 +47,26 @@ class Kinematics(ParamNode):
                            '(rad/s) and delta (m/s)', validator=finite_list(4))
         slack = self.param('step_slack', 5e-3, 'time (s) added to the stamp difference in '
                            'the step check (stream jitter)', 0.0, 1.0)
+        max_dt = self.param('max_step_dt', 0.1, 'cap (s) on the stamp difference in the step '
+                            'check: after a gap a far setpoint is refused, not allowed by the '
+                            'gap (the pose stream must be faster than 1 / max_step_dt)',
+                            1e-3, 10.0)
+        self.max_age = self.param('max_stamp_age', 0.5, 'refuse a pose setpoint stamped more '
+                                  'than this (s) in the past or in the future', 1e-3, 60.0)
+        self.state_dog = Watchdog(self.param(
+            'state_timeout', 0.25, 'hold (refuse every setpoint) when /joint_states is silent '
+            'this long (s)', 1e-3, 60.0))
+        self.delta_dog = Watchdog(self.param(
+            'delta_timeout', 0.5, 'hold when /delta_setpoint (the redundancy manager, at '
+            'least every 0.1 s) is silent this long (s)', 1e-3, 60.0))
         self.mech = Mechanism.from_yaml(path)
-        self.gate = IkGate(self.mech, det_hard, list(zip(lo, hi)), v_max, slack)
+        self.gate = IkGate(self.mech, det_hard, list(zip(lo, hi)), v_max, slack, max_dt)
         self.pub = self.create_publisher(JointState, '/actuator_setpoints', STREAM_QOS)
         self.create_subscription(PoseStamped, '/ee_pose_setpoint', self.on_pose, STREAM_QOS)
         self.create_subscription(JointState, '/delta_setpoint', self.on_delta, STREAM_QOS)
+        self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS)
         self.pairing = SetpointPairing()
+        self.last_error_ns = 0
         self.published = 0
         self.refused = 0
         self.last_refusal = ''
@@ -74,20 +88,34 @@ class Kinematics(ParamNode):
                 self.gate.steps.v_max[:] = p.value
             elif p.name == 'step_slack':
                 self.gate.steps.slack = float(p.value)
+            elif p.name == 'max_step_dt':
+                self.gate.steps.max_dt = float(p.value)
+            elif p.name == 'max_stamp_age':
+                self.max_age = float(p.value)
+            elif p.name == 'state_timeout':
+                self.state_dog.timeout = float(p.value)
+            elif p.name == 'delta_timeout':
+                self.delta_dog.timeout = float(p.value)
         return None
 
     def on_pose(self, msg: PoseStamped):
         """Pair a new pose setpoint with its delta and solve."""
         stamp = to_ns(msg.header.stamp)
+        now = self.now_ns()
         if self.pairing.is_stale(stamp):
             self.refuse(f'/ee_pose_setpoint stamp {stamp * 1e-9:.6f} s is not newer than the '
                         f'last one')
+            return
+        if abs(now - stamp) * 1e-9 > self.max_age:
+            self.refuse(f'/ee_pose_setpoint stamp {stamp * 1e-9:.6f} s is '
+                        f'{(stamp - now) * 1e-9:+.3f} s from now (max_stamp_age '
+                        f'{self.max_age:g} s)')
             return
         pose, why = planar_checked(msg)
         if why:
             self.refuse(f'/ee_pose_setpoint refused: {why}')
             return
-        self.solve(self.pairing.on_pose(pose, stamp))
+        self.solve(self.pairing.on_pose(pose, stamp), now)
 
     def on_delta(self, msg: JointState):
         """Take a new delta setpoint (solves the pose setpoint waiting for it)."""
@@ -95,17 +123,42 @@ class Kinematics(ParamNode):
         if vals is None:
             self.refuse(f'/delta_setpoint without "delta": names {list(msg.name)}')
             return
+        self.delta_dog.feed(self.now_ns())
         self.solve(self.pairing.on_delta(*vals['delta'], to_ns(msg.header.stamp)))
 
-    def refuse(self, reason):
-        """Count and report a refusal (throttled log)."""
-        self.refused += 1
-        if reason != self.last_refusal:
-            self.get_logger().warning(f'setpoint refused: {reason}')
-        self.last_refusal = reason
+    def on_joints(self, msg: JointState):
+        """Feed the state watchdog (the driver is alive)."""
+        self.state_dog.feed(self.now_ns())
 
-    def solve(self, pairs):
+    def refuse(self, reason):
+        """Count and report a refusal: a log line and ERROR on /diagnostics (throttled)."""
+        self.refused += 1
+        now = self.now_ns()
+        if reason != self.last_refusal or now - self.last_error_ns > 1_000_000_000:
+            self.get_logger().error(f'setpoint refused: {reason}')
+        self.last_refusal = reason
+        if now - self.last_error_ns > 100_000_000:         # at most 10 Hz
+            self.last_error_ns = now
+            self.publish_diagnostics(reason)
+
+    def holding(self, now) -> str:
+        """Return why every setpoint is refused now (a watchdog), or ''."""
+        if self.state_dog.expired(now):
+            return f'no /joint_states for {self.state_dog.age(now):.3f} s (state_timeout ' \
+                   f'{self.state_dog.timeout:g} s): holding'
+        if self.delta_dog.expired(now):
+            return f'no /delta_setpoint for {self.delta_dog.age(now):.3f} s (delta_timeout ' \
+                   f'{self.delta_dog.timeout:g} s): holding'
+        return ''
+
+    def solve(self, pairs, now=None):
         """Run the gate on each pair and publish the actuator setpoints it passes."""
+        if not pairs:
+            return
+        why = self.holding(self.now_ns() if now is None else now)
+        if why:
+            self.refuse(why)
+            return
         for pair in pairs:
             res = self.gate.solve(pair.pose, pair.delta, pair.stamp_ns)
             if not res.ok:
@@ -117,11 +170,17 @@ class Kinematics(ParamNode):
                                          [0.0, 0.0, 0.0, pair.delta_velocity], pair.stamp_ns))
             self.published += 1
 
-    def publish_diagnostics(self):
+    def publish_diagnostics(self, error=None):
         """Publish gamma, |det A|, the predicted errors of the last setpoint, the counters."""
         r = self.last
-        level = DiagnosticStatus.OK[0] if not self.last_refusal else DiagnosticStatus.WARN[0]
-        self.publish_status(level, self.last_refusal or 'ok', {
+        why = error or self.holding(self.now_ns())
+        if why:
+            level, message = DiagnosticStatus.ERROR[0], why
+        elif self.last_refusal:
+            level, message = DiagnosticStatus.WARN[0], f'last refusal: {self.last_refusal}'
+        else:
+            level, message = DiagnosticStatus.OK[0], 'ok'
+        self.publish_status(level, message, {
             'published': self.published, 'refused': self.refused,
             'last_refusal': self.last_refusal,
             'abs_det_a': abs(r.det_a) if r else math.nan,

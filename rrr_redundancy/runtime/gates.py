@@ -7,7 +7,9 @@ Safety gates and watchdogs of the node suite (pure logic).
   same stamp, e.g. a pose setpoint and the delta computed for it, are both checked against the
   same reference), and by at most ``v_max slack`` from the last accepted one when it has the
   same stamp: consecutive published vectors never step more than the limits allow.
-  ``slack`` covers the scheduling jitter of the streams.
+  ``slack`` covers the scheduling jitter of the streams; ``max_dt`` caps ``dt``, so that after
+  a gap in the stream (the actuators did not move meanwhile) a far setpoint is refused
+  instead of allowed by the long gap.
 * :class:`IkGate`: the kinematics node's checks of one pose setpoint (finite, reachable,
   inside the delta stroke and the joint limits, ``|det A| >= det_hard``, and the step gate).
   The angles are unwrapped against the previous setpoint (continuous, multi-turn), so that
@@ -29,9 +31,10 @@ JOINT_NAMES = ('theta_1', 'theta_2', 'theta_3', 'delta')
 class StepGate:
     """Limit the step between consecutive actuator vectors by the velocity limits."""
 
-    def __init__(self, v_max: Sequence[float], slack: float = 5e-3):
+    def __init__(self, v_max: Sequence[float], slack: float = 5e-3, max_dt: float = math.inf):
         self.v_max = np.asarray(v_max, dtype=float)
         self.slack = float(slack)
+        self.max_dt = float(max_dt)     # a gap in the stream allows no more than this
         self.last: Optional[Tuple[int, np.ndarray]] = None
         self.ref: Optional[Tuple[int, np.ndarray]] = None
 
@@ -58,7 +61,7 @@ class StepGate:
         for ref in refs:
             if ref is None:
                 continue
-            dt = (stamp_ns - ref[0]) * 1e-9
+            dt = min((stamp_ns - ref[0]) * 1e-9, self.max_dt)
             step = np.abs(q - ref[1])
             allowed = self.v_max * (dt + self.slack)
             bad = np.nonzero(step > allowed)[0]
@@ -93,14 +96,15 @@ class IkGate:
 
     def __init__(self, mechanism, det_hard: float = 2e-3,
                  theta_limits: Sequence[Tuple[float, float]] = ((-2 * math.pi, 2 * math.pi),) * 3,
-                 v_max: Sequence[float] = (20.0, 20.0, 20.0, 3.0), slack: float = 5e-3):
+                 v_max: Sequence[float] = (20.0, 20.0, 20.0, 3.0), slack: float = 5e-3,
+                 max_dt: float = math.inf):
         if mechanism.n_prismatic != 1:
             raise ValueError('the node suite needs exactly one prismatic actuator')
         self.mech = mechanism
         self.det_hard = float(det_hard)
         self.theta_limits = np.asarray(theta_limits, dtype=float)
         self.stroke = mechanism.prismatic[0].stroke
-        self.steps = StepGate(v_max, slack)
+        self.steps = StepGate(v_max, slack, max_dt)
         self.sign: Optional[float] = None
 
     def solve(self, pose, delta: float, stamp_ns: int) -> IkResult:
