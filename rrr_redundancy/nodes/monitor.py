@@ -96,8 +96,9 @@ class Monitor(Node):
 
     def on_manager_state(self, msg):
         """Track the manager's state."""
+        if msg.data != self.manager_state:         # republished as a heartbeat
+            self.rec.manager_states.append((time.time_ns(), msg.data))
         self.manager_state = msg.data
-        self.rec.manager_states.append((time.time_ns(), msg.data))
 
     def on_diagnostics(self, msg):
         """Keep the latest status of every node."""

@@ -8,7 +8,10 @@ publishes /delta_setpoint (JointState "delta", position and velocity, stamped wi
 stamp), /redundancy_manager/state (transient_local) and /diagnostics; calls
 /trajectory_planner/continue (grant the vertex waited at) and
 /trajectory_planner/pass_next_vertex (grant the next one in advance); both are refused by the
-planner in the other situation, so an unanswered request is simply sent again. Parameter
+planner in the other situation, so an unanswered request is simply sent again. On a fault
+it holds the planner (/trajectory_planner/hold); ~/reset (Trigger) leaves the fault (see
+PlanExecutor.reset) and resumes the planner. The state is republished at 20 Hz (a heartbeat
+the planner watches). Parameter
 ``strategy`` (any name of rrr_redundancy.strategies.STRATEGIES except the offline-only
 discrete_orientation) can be changed at any time: while idle at once, during a run at the
 next vertex. The logic is
@@ -24,7 +27,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Path
 from sensor_msgs.msg import JointState, TimeReference
 from std_msgs.msg import String
-from std_srvs.srv import Trigger
+from std_srvs.srv import SetBool, Trigger
 
 from .common import LATCHED_QOS, ParamNode, PATH_QOS, run, STREAM_QOS
 from ..actuator import DeltaActuator
@@ -67,15 +70,22 @@ class RedundancyManager(ParamNode):
                            1, 1000)
         timeout = self.param('settle_timeout', 5.0, 'fault if not settled after this (s)',
                              0.01, 600.0)
+        state_timeout = self.param('state_timeout', 0.5, 'fault when /joint_states is silent '
+                                   'this long during a run (s)', 1e-3, 60.0)
+        clock_timeout = self.param('clock_timeout', 0.5, 'fault when the planner clock is '
+                                   'silent this long during a run (s)', 1e-3, 60.0)
         self.mech = Mechanism.from_yaml(path)
         actuator = DeltaActuator.for_mechanism(self.mech, v_max=v_max, a_max=a_max)
         options = StrategyOptions(det_hard=det_hard, det_min=det_min, gamma_max=gamma_max)
         self.ex = PlanExecutor(self.mech, actuator, strategy, options, tol, vtol, count,
-                               timeout)
+                               timeout, state_timeout, clock_timeout)
         self.delta_pub = self.create_publisher(JointState, '/delta_setpoint', STREAM_QOS)
         self.state_pub = self.create_publisher(String, '~/state', LATCHED_QOS)
         self.continue_client = self.create_client(Trigger, '/trajectory_planner/continue')
         self.pass_client = self.create_client(Trigger, '/trajectory_planner/pass_next_vertex')
+        self.hold_client = self.create_client(SetBool, '/trajectory_planner/hold')
+        self.create_service(Trigger, '~/reset', self.on_reset)
+        self.hold_in_flight = None
         self.create_subscription(Path, '/planned_vertices', self.on_vertices, PATH_QOS)
         self.create_subscription(TimeReference, '/trajectory_planner/clock', self.on_clock,
                                  STREAM_QOS)
@@ -104,6 +114,10 @@ class RedundancyManager(ParamNode):
                 self.ex.settle_count = int(p.value)
             elif p.name == 'settle_timeout':
                 self.ex.settle_timeout = float(p.value)
+            elif p.name == 'state_timeout':
+                self.ex.state_timeout = float(p.value)
+            elif p.name == 'clock_timeout':
+                self.ex.clock_timeout = float(p.value)
         return None
 
     def on_vertices(self, msg: Path):
@@ -127,7 +141,7 @@ class RedundancyManager(ParamNode):
             return
         state = msg.source.split(' segment=')[0]
         cmd = self.ex.on_clock(to_ns(msg.header.stamp), to_ns(msg.time_ref) * 1e-9, segment,
-                               rate, state)
+                               rate, state, self.now_ns())
         if cmd is not None:
             self.publish_delta(cmd)
         self.after_event()
@@ -137,16 +151,27 @@ class RedundancyManager(ParamNode):
         vals = joint_values(msg, ('delta',))
         if vals is None:
             return
-        self.ex.on_measured(*vals['delta'])
-        if self.ex.want_grant is not None:
+        self.ex.on_measured(*vals['delta'], self.now_ns())
+        if self.ex.want_grant is not None or self.ex.want_resume:
             self.after_event()
 
     def on_timer(self):
-        """Keep the delta setpoint alive when no clock ticks arrive; retry grants."""
-        cmd = self.ex.keepalive(self.now_ns())
+        """Watchdogs; keep the delta setpoint alive without clock ticks; retry; heartbeat."""
+        now = self.now_ns()
+        self.ex.check_watchdogs(now)
+        cmd = self.ex.keepalive(now)
         if cmd is not None:
             self.publish_delta(cmd)
         self.after_event()
+        self.state_pub.publish(String(data=self.ex.state))   # heartbeat for the planner
+
+    def on_reset(self, request, response):
+        """Leave a fault: the explicit restart (see PlanExecutor.reset)."""
+        response.success, response.message = self.ex.reset(self.now_ns())
+        (self.get_logger().info if response.success else self.get_logger().warning)(
+            f'reset: {response.message}')
+        self.after_event()
+        return response
 
     def publish_delta(self, cmd):
         """Publish a delta setpoint."""
@@ -162,6 +187,7 @@ class RedundancyManager(ParamNode):
         if state != self.last_state:
             self.last_state = state
             self.state_pub.publish(String(data=state))
+        self.send_hold()
         v = self.ex.want_grant
         if self.in_flight is not None:
             client, future, sent = self.in_flight
@@ -179,6 +205,40 @@ class RedundancyManager(ParamNode):
         future = client.call_async(Trigger.Request())
         self.in_flight = (client, future, time.monotonic())
         future.add_done_callback(lambda f, v=v: self.on_granted(f, v))
+
+    def send_hold(self):
+        """Ask the planner to hold (after a fault) or to resume (after a reset)."""
+        if not (self.ex.want_hold or self.ex.want_resume):
+            return
+        if self.hold_in_flight is not None:
+            future, sent = self.hold_in_flight
+            if time.monotonic() - sent < GRANT_TIMEOUT:
+                return
+            self.hold_client.remove_pending_request(future)
+            self.hold_in_flight = None
+        if not self.hold_client.service_is_ready():
+            return
+        flag = bool(self.ex.want_hold)
+        future = self.hold_client.call_async(SetBool.Request(data=flag))
+        self.hold_in_flight = (future, time.monotonic())
+        future.add_done_callback(lambda f, flag=flag: self.on_hold_answer(f, flag))
+
+    def on_hold_answer(self, future, flag):
+        """Handle the planner's answer to a hold or resume request."""
+        if self.hold_in_flight is None or self.hold_in_flight[0] is not future:
+            return
+        self.hold_in_flight = None
+        try:
+            res = future.result()
+        except Exception as exc:  # noqa: B902 - the service call failed
+            self.get_logger().warning(f'hold {flag} failed: {exc}')
+            return
+        if flag and (res.success or 'cannot hold' in res.message):
+            self.ex.planner_held(res.message)
+        elif not flag and res.success:
+            self.ex.resumed()
+        self.get_logger().info(f'planner hold {flag}: {res.message}')
+        self.after_event()
 
     def on_granted(self, future, vertex):
         """Handle the planner's answer to a grant."""

@@ -4,7 +4,9 @@ trajectory_planner: loads a trajectory, publishes the planned path, streams pose
 Topics: /planned_path and /planned_vertices (nav_msgs/Path, transient_local),
 /ee_pose_setpoint (PoseStamped at rate_hz), /trajectory_planner/clock (sensor_msgs/
 TimeReference: the motion clock of every setpoint, same stamp), /trajectory_planner/state
-(std_msgs/String, transient_local), /diagnostics. Services: ~/start (Trigger), ~/hold
+(std_msgs/String, transient_local), /diagnostics. Subscribes /redundancy_manager/state:
+with the vertex handshake, a silent manager (manager_timeout) or one in fault holds the
+motion. Services: ~/start (Trigger), ~/hold
 (SetBool), ~/continue (Trigger: grant the vertex waited at), ~/pass_next_vertex (Trigger:
 grant the next vertex in advance while running).
 The logic is :class:`rrr_redundancy.runtime.planner.PlannerCore`.
@@ -24,6 +26,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from .common import LATCHED_QOS, ParamNode, PATH_QOS, run, STREAM_QOS
 from ..config import config_file
+from ..runtime.gates import Watchdog
 from ..runtime.messages import from_ns, path_msg, pose_stamped, vertices_msg
 from ..runtime.planner import DONE, IDLE, PlannerCore, sample_path
 from ..trajectories import load_trajectories
@@ -50,6 +53,10 @@ class TrajectoryPlanner(ParamNode):
         self.param('hold_ramp_time', 0.2, 'time (s) of the hold/resume ramp of the motion '
                    'clock', 0.0, 10.0)
         self.param('path_dt', 0.01, 'sampling step (s) of /planned_path', 1e-3, 1.0)
+        self.manager_dog = Watchdog(self.param(
+            'manager_timeout', 0.5, 'with vertex_handshake: hold when /redundancy_manager/'
+            'state (a 20 Hz heartbeat) is silent this long or shows a fault (s)',
+            1e-3, 60.0))
         self.pose_pub = self.create_publisher(PoseStamped, '/ee_pose_setpoint', STREAM_QOS)
         self.clock_pub = self.create_publisher(TimeReference, '~/clock', STREAM_QOS)
         self.state_pub = self.create_publisher(String, '~/state', LATCHED_QOS)
@@ -67,6 +74,11 @@ class TrajectoryPlanner(ParamNode):
         self.tick_times = []
         self.load(self.values())
         self.start_timer(self.get_parameter('rate_hz').value)
+        self.create_subscription(String, '/redundancy_manager/state', self.on_manager_state,
+                                 LATCHED_QOS)
+        self.manager_state = ''
+        self.manager_hold = ''
+        self.create_timer(0.05, self.check_manager)
         self.create_timer(1.0, self.publish_diagnostics)
         self.ready = True
 
@@ -103,6 +115,11 @@ class TrajectoryPlanner(ParamNode):
 
     def apply_parameters(self, params):
         """Refuse changes during a run; reload the trajectory or the timer when idle."""
+        for p in params:
+            if p.name == 'manager_timeout':
+                self.manager_dog.timeout = float(p.value)
+        if all(p.name == 'manager_timeout' for p in params):
+            return None
         idle = self.core.phase in (IDLE, DONE)
         if not idle:
             return f'cannot change {[p.name for p in params]} while the planner is ' \
@@ -143,6 +160,29 @@ class TrajectoryPlanner(ParamNode):
         self.clock_pub.publish(clock)
         self.pose_pub.publish(pose_stamped(tick.pose, now))
         self.publish_state()
+
+    def on_manager_state(self, msg: String):
+        """Feed the manager watchdog."""
+        self.manager_dog.feed(self.now_ns())
+        self.manager_state = msg.data
+
+    def check_manager(self):
+        """Hold when the manager is silent or in fault while the trajectory runs."""
+        core = self.core
+        if not core.handshake or core.phase in (IDLE, DONE) or core.held:
+            return
+        now = self.now_ns()
+        why = ''
+        if self.manager_dog.expired(now):
+            why = f'no /redundancy_manager/state for {self.manager_dog.age(now):.3f} s'
+        elif self.manager_state.startswith('fault'):
+            why = f'the redundancy manager is in {self.manager_state.split(" |")[0]}'
+        if why:
+            ok, text = core.hold(True)
+            self.manager_hold = why
+            self.get_logger().error(f'{why}: hold ({text})')
+            self.publish_status(DiagnosticStatus.ERROR[0], f'{why}: held', {
+                'state': core.state})
 
     def on_start(self, request, response):
         """Start the loaded trajectory."""

@@ -20,6 +20,15 @@ Protocol (see docs/nodes.md): the planner waits at every vertex k that is not gr
   planner passes it without a pause (a continuous delta keeps moving through it); a pending
   strategy change withholds that grant when delta is at rest at the vertex, so that the
   change takes effect there.
+
+Faults (``phase == 'fault'``, with the reason): a plan refused, delta not settled within
+``settle_timeout``, no measured delta for ``state_timeout`` or no clock tick for
+``clock_timeout`` during a run, or the manager started while the planner was in the middle
+of a run. A fault asks to hold the planner (``want_hold``) and commands nothing new; it is
+left by a new start (the planner waiting at vertex 0) or by :meth:`PlanExecutor.reset`
+(``~/reset``): with the planner held in segment k, delta is moved (pose held) to the plan's
+value at the held motion time, settles, and then the planner is resumed (``want_resume``).
+No delta is commanded before the first measured delta, which becomes the commanded one.
 """
 
 from __future__ import annotations
@@ -81,7 +90,8 @@ class PlanExecutor:
     def __init__(self, mechanism, actuator, strategy: str = 'discrete',
                  options: Optional[StrategyOptions] = None, settle_tol: float = 1e-4,
                  settle_vel_tol: float = 5e-3, settle_count: int = 3,
-                 settle_timeout: float = 5.0):
+                 settle_timeout: float = 5.0, state_timeout: float = 0.5,
+                 clock_timeout: float = 0.5):
         reason = check_strategy(strategy)
         if reason:
             raise ValueError(reason)
@@ -94,6 +104,8 @@ class PlanExecutor:
         self.settle_vel_tol = settle_vel_tol
         self.settle_count = settle_count
         self.settle_timeout = settle_timeout
+        self.state_timeout = state_timeout
+        self.clock_timeout = clock_timeout
         self.trajectory = None
         self.problem = None
         self.plan = None
@@ -118,7 +130,13 @@ class PlanExecutor:
         self.switches_done = 0
         self.reconfiguration_time_done = 0.0
         self.measured: Optional[Tuple[float, float]] = None
+        self.measured_ns: Optional[int] = None
+        self.clock_ns: Optional[int] = None       # receipt time of the last clock tick
+        self.t_motion = 0.0                       # motion time of the last clock tick
         self.planner_state: Optional[str] = None
+        self.want_hold = False                    # ask the planner to hold
+        self.want_resume = False                  # ask the planner to resume (after reset)
+        self.recovering = False                   # the settling is a reset's, not a vertex's
 
     # ------------------------------------------------------------------ configuration
 
@@ -197,15 +215,109 @@ class PlanExecutor:
         self.phase = 'fault'
         self.fault = reason
         self.want_grant = None
+        self.want_resume = self.recovering = False
+        word = (self.planner_state or '').split(' ')[0]
+        self.want_hold = word in ('running', 'holding', 'waiting_at_vertex')
         self.log.append(f'fault: {reason}')
+
+    def check_watchdogs(self, now_ns: int):
+        """Fault when the measured delta or the planner's clock is silent during a run."""
+        if self.phase not in ('reconfiguring', 'settling', 'moving'):
+            return
+        for name, last, timeout in (('/joint_states', self.measured_ns, self.state_timeout),
+                                    ('the planner clock', self.clock_ns, self.clock_timeout)):
+            age = math.inf if last is None else (now_ns - last) * 1e-9
+            if age > timeout:
+                self._fault(f'no {name} for {age:.3f} s (timeout {timeout:g} s)')
+                return
+
+    def planner_held(self, state: str):
+        """Record the planner's answer to a hold request."""
+        self.want_hold = False
+        self.log.append(f'planner held after the fault: {state}')
+
+    def reset(self, now_ns: int) -> Tuple[bool, str]:
+        """
+        Leave a fault (the ``~/reset`` service): the explicit restart after a fault.
+
+        Refused unless the measured delta and the planner's clock are fresh and the planner
+        is not moving. Planner idle or done: the manager is idle (the next start plans).
+        Waiting at vertex k: (re)plan from k with the measured delta and reconfigure there.
+        Held in segment k: plan from k, move delta (pose held) to the plan's value at the
+        held motion time if that move is safe, settle, then resume the planner.
+        """
+        if self.phase != 'fault':
+            return False, f'not in fault: the manager is {self.phase}'
+        for name, last, timeout in (('/joint_states', self.measured_ns, self.state_timeout),
+                                    ('the planner clock', self.clock_ns, self.clock_timeout)):
+            age = math.inf if last is None else (now_ns - last) * 1e-9
+            if age > timeout:
+                return False, f'cannot reset: no {name} for {age:.3f} s'
+        word, _, arg = (self.planner_state or '').partition(' ')
+        k = int(arg) if arg.strip().isdigit() else None
+        if word in ('running', 'holding'):
+            return False, f'cannot reset: the planner is {self.planner_state} (hold it first)'
+        old = self.fault
+        self.delta_cmd = self.target = float(self.measured[0])
+        self.vel_cmd = 0.0
+        self.fault, self.plan, self.want_hold = None, None, False
+        if word in ('idle', 'done', '') or self.trajectory is None:
+            self.phase = 'idle' if word != 'done' else 'done'
+            self.log.append(f'reset: fault cleared ({old}); start the trajectory')
+            return True, 'fault cleared; start the trajectory'
+        if word == 'waiting_at_vertex' and k is not None:
+            self.phase = 'idle'
+            self.recovering = False
+            self._at_vertex(k, now_ns, replan=True)
+            if self.phase == 'fault':
+                return False, f'reset refused: {self.fault}'
+            self.want_resume = True                   # the planner was held at the fault
+            self.log.append(f'reset: fault cleared ({old}); vertex {k} again')
+            return True, f'fault cleared; reconfiguring at vertex {k}'
+        if word == 'held' and k is not None:
+            if not self._plan(k, self.delta_cmd):
+                return False, f'reset refused: {self.fault}'
+            sp = self._segment_plan(k)
+            seg = self.trajectory.segments[k]
+            t = min(max(self.t_motion - seg.t0, 0.0), seg.duration)
+            target = float(sp.delta_at(t)[0])
+            pose = seg.pose_at(t)
+            if not self.problem.move_is_safe(pose[:2], pose[2], pose[2], self.delta_cmd,
+                                             target):
+                self._fault(f'reset refused: moving delta {self.delta_cmd:.5f} -> '
+                            f'{target:.5f} m at the held pose crosses |det A| < '
+                            f'{self.options.det_hard}')
+                return False, self.fault
+            self.vertex = self.segment = k
+            self.target = target
+            self.recovering = True
+            if abs(target - self.delta_cmd) > 0.0:
+                self.move = self.actuator.move(self.delta_cmd, target)
+                self.move_t0 = None
+                self.phase = 'reconfiguring'
+            else:
+                self._settling(now_ns)
+            self.log.append(f'reset: fault cleared ({old}); delta {self.delta_cmd:.5f} -> '
+                            f'{target:.5f} m at the held pose of segment {k}, then resume')
+            return True, f'fault cleared; delta to {target:.5f} m, then the planner resumes'
+        self._fault(old)
+        return False, f'cannot reset with the planner {self.planner_state!r}'
 
     # ------------------------------------------------------------------ events
 
     def on_planner_state(self, state: str, now_ns: int):
         """React to the planner's state string."""
+        first = self.planner_state is None
         self.planner_state = state
         word, _, arg = state.partition(' ')
         k = int(arg) if arg.strip().lstrip('-').isdigit() else None
+        if first and (word in ('running', 'holding', 'held') or
+                      (word == 'waiting_at_vertex' and k != 0)):
+            self._fault(f'the manager started during a run (planner {state}); reset to '
+                        f'recover')
+            return
+        if self.phase == 'fault' and word in ('holding', 'held'):
+            self.want_hold = False
         if word == 'idle':
             if self.phase in ('done',):
                 self.phase = 'idle'
@@ -237,7 +349,7 @@ class PlanExecutor:
         self.plan = None
         return True
 
-    def _at_vertex(self, k: int, now_ns: int):
+    def _at_vertex(self, k: int, now_ns: int, replan: bool = False):
         if self.phase in ('reconfiguring', 'settling') and self.vertex == k:
             return                                   # repeated state message
         if self.phase == 'moving' and self.segment == k and self.granted >= k:
@@ -247,7 +359,7 @@ class PlanExecutor:
             self.granted = -1
         changed = self._apply_pending(f'vertex {k}')
         stale = k == 0 and (self.plan is None or self.plan_delta0 != self.delta_cmd)
-        if stale or changed or self.plan is None or self._segment_plan(k) is None:
+        if replan or stale or changed or self.plan is None or self._segment_plan(k) is None:
             if not self._plan(k, self.delta_cmd):
                 return
         sp = self._segment_plan(k)
@@ -291,7 +403,8 @@ class PlanExecutor:
         self.want_grant = nxt
 
     def on_clock(self, stamp_ns: int, t_motion: float, segment: int, rate: float,
-                 state: Optional[str] = None) -> Optional[DeltaCommand]:
+                 state: Optional[str] = None,
+                 receipt_ns: Optional[int] = None) -> Optional[DeltaCommand]:
         """
         Return the delta to command at a tick of the planner's motion clock, if any.
 
@@ -301,6 +414,10 @@ class PlanExecutor:
         if state is not None and state != self.planner_state:
             self.on_planner_state(state, stamp_ns)
         self.last_stamp = stamp_ns
+        self.clock_ns = stamp_ns if receipt_ns is None else receipt_ns
+        self.t_motion = t_motion
+        if self.measured is None:
+            return None                       # the actual delta is not known yet
         cmd = None
         if self.phase == 'reconfiguring':
             if self.move_t0 is None:
@@ -340,6 +457,8 @@ class PlanExecutor:
         While ticks arrive, :meth:`on_clock` keeps the setpoint alive with the ticks' stamps;
         this one (stamped with ``now_ns``) only covers a missing planner.
         """
+        if self.measured is None:
+            return None                       # the actual delta is not known yet
         if self.last_stamp is not None and (now_ns - self.last_stamp) * 1e-9 < 0.5:
             return None
         if self.last_publish is None or (now_ns - self.last_publish) * 1e-9 >= KEEPALIVE_S:
@@ -347,17 +466,38 @@ class PlanExecutor:
             return DeltaCommand(self.delta_cmd, 0.0, now_ns)
         return None
 
-    def on_measured(self, delta: float, velocity: float):
+    def on_measured(self, delta: float, velocity: float, now_ns: Optional[int] = None):
         """Take a measured delta (from /joint_states); may ask to grant the vertex."""
+        if self.measured is None and self.phase in ('idle', 'done'):
+            self.delta_cmd = self.target = float(delta)   # command what the robot has
+            self.log.append(f'measured delta {delta:.5f} m taken as the commanded one')
+            if self.trajectory is not None and self.phase == 'idle':
+                self._plan(0, self.delta_cmd)
         self.measured = (delta, velocity)
+        self.measured_ns = now_ns
         if self.phase != 'settling':
             return
         if abs(delta - self.target) <= self.settle_tol and abs(velocity) <= self.settle_vel_tol:
             self.settled_n += 1
         else:
             self.settled_n = 0
-        if self.settled_n >= self.settle_count and self.want_grant is None:
+        if self.settled_n < self.settle_count:
+            return
+        if self.recovering:
+            if not self.want_resume:
+                self.want_resume = True
+                self.log.append(f'reset: delta settled at {self.target:.5f} m; resuming the '
+                                f'planner in segment {self.vertex}')
+        elif self.want_grant is None:
             self.want_grant = self.vertex
+
+    def resumed(self):
+        """Record that the planner resumed after a reset."""
+        self.want_resume = False
+        if self.recovering:
+            self.recovering = False
+            self._moving(self.vertex)
+            self.log.append(f'reset: planner resumed; segment {self.vertex} goes on')
 
     def grant_kind(self) -> Optional[str]:
         """Return 'continue' (grant the vertex waited at) or 'pass' (in advance) for want_grant."""
