@@ -43,12 +43,12 @@ def process_group(tmp_path_factory):
         group.stop()
 
 
-def make_session(ctx, group, name='test_monitor'):
+def make_session(ctx, group, name='test_monitor', **monitor_options):
     """Return a Session with a Monitor on ``ctx`` that checks the group's processes."""
     from rclpy.executors import SingleThreadedExecutor
 
     from rrr_redundancy.nodes.monitor import Monitor, Session
-    mon = Monitor(name, context=ctx)
+    mon = Monitor(name, context=ctx, **monitor_options)
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(mon)
     return Session(mon, executor, check=group.check_alive)

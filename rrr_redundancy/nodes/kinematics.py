@@ -53,12 +53,15 @@ class Kinematics(ParamNode):
                             1e-3, 10.0)
         self.max_age = self.param('max_stamp_age', 0.5, 'refuse a pose setpoint stamped more '
                                   'than this (s) in the past or in the future', 1e-3, 60.0)
+        # the backstops: the manager (state_timeout 0.2 s) and the planner (manager_timeout
+        # 0.5 s) hold the motion smoothly before these trip
         self.state_dog = Watchdog(self.param(
-            'state_timeout', 0.25, 'hold (refuse every setpoint) when /joint_states is silent '
+            'state_timeout', 0.75, 'hold (refuse every setpoint) when /joint_states is silent '
             'this long (s)', 1e-3, 60.0))
         self.delta_dog = Watchdog(self.param(
-            'delta_timeout', 0.5, 'hold when /delta_setpoint (the redundancy manager, at '
+            'delta_timeout', 1.0, 'hold when /delta_setpoint (the redundancy manager, at '
             'least every 0.1 s) is silent this long (s)', 1e-3, 60.0))
+        self.pose_dog = Watchdog(0.5)        # reported only: without poses nothing moves
         self.mech = Mechanism.from_yaml(path)
         self.gate = IkGate(self.mech, det_hard, list(zip(lo, hi)), v_max, slack, max_dt)
         self.pub = self.create_publisher(JointState, '/actuator_setpoints', STREAM_QOS)
@@ -66,7 +69,7 @@ class Kinematics(ParamNode):
         self.create_subscription(JointState, '/delta_setpoint', self.on_delta, STREAM_QOS)
         self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS)
         self.pairing = SetpointPairing()
-        self.last_error_ns = 0
+        self.last_error_ns = self.last_log_ns = 0
         self.published = 0
         self.refused = 0
         self.last_refusal = ''
@@ -115,6 +118,7 @@ class Kinematics(ParamNode):
         if why:
             self.refuse(f'/ee_pose_setpoint refused: {why}')
             return
+        self.pose_dog.feed(now)
         self.solve(self.pairing.on_pose(pose, stamp), now)
 
     def on_delta(self, msg: JointState):
@@ -123,8 +127,14 @@ class Kinematics(ParamNode):
         if vals is None:
             self.refuse(f'/delta_setpoint without "delta": names {list(msg.name)}')
             return
+        delta, velocity = vals['delta']
+        lo, hi = self.gate.stroke
+        if not (math.isfinite(delta) and math.isfinite(velocity) and lo <= delta <= hi):
+            self.refuse(f'/delta_setpoint delta = {delta!r} m (velocity {velocity!r} m/s) is '
+                        f'non-finite or outside the stroke [{lo}, {hi}] m')
+            return
         self.delta_dog.feed(self.now_ns())
-        self.solve(self.pairing.on_delta(*vals['delta'], to_ns(msg.header.stamp)))
+        self.solve(self.pairing.on_delta(delta, velocity, to_ns(msg.header.stamp)))
 
     def on_joints(self, msg: JointState):
         """Feed the state watchdog (the driver is alive)."""
@@ -134,10 +144,12 @@ class Kinematics(ParamNode):
         """Count and report a refusal: a log line and ERROR on /diagnostics (throttled)."""
         self.refused += 1
         now = self.now_ns()
-        if reason != self.last_refusal or now - self.last_error_ns > 1_000_000_000:
+        new = reason != self.last_refusal
+        if new or now - self.last_log_ns > 1_000_000_000:      # a repeated reason: 1 Hz
+            self.last_log_ns = now
             self.get_logger().error(f'setpoint refused: {reason}')
         self.last_refusal = reason
-        if now - self.last_error_ns > 100_000_000:         # at most 10 Hz
+        if new or now - self.last_error_ns > 100_000_000:      # a repeated reason: 10 Hz
             self.last_error_ns = now
             self.publish_diagnostics(reason)
 
@@ -173,7 +185,10 @@ class Kinematics(ParamNode):
     def publish_diagnostics(self, error=None):
         """Publish gamma, |det A|, the predicted errors of the last setpoint, the counters."""
         r = self.last
-        why = error or self.holding(self.now_ns())
+        now = self.now_ns()
+        why = error or self.holding(now) or (
+            f'no /ee_pose_setpoint for {self.pose_dog.age(now):.3f} s: the last setpoint is '
+            f'kept' if self.published and self.pose_dog.expired(now) else '')
         if why:
             level, message = DiagnosticStatus.ERROR[0], why
         elif self.last_refusal:

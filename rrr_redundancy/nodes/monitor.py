@@ -7,6 +7,7 @@ Used by the main job (rrr-mock-run), the benchmark and the node tests. The spinn
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Callable, Dict, Optional
 
@@ -23,6 +24,7 @@ from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 
 from .common import LATCHED_QOS
+from ..runtime.gates import JOINT_NAMES
 from ..runtime.messages import joint_values, planar, status_values, to_ns
 from ..runtime.summary import Recording
 
@@ -34,11 +36,13 @@ RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 class Monitor(Node):
     """Record the topics of a run."""
 
-    def __init__(self, name='rrr_monitor', record_measured=True, **kwargs):
+    def __init__(self, name='rrr_monitor', record_measured=True, record_commands=False,
+                 **kwargs):
         super().__init__(name, **kwargs)
         self.rec = Recording()
         self.recording = False
         self.record_measured = record_measured
+        self.record_commands = record_commands
         self.planner_state = None
         self.manager_state = None
         self.diagnostics: Dict[str, Dict[str, str]] = {}
@@ -50,6 +54,8 @@ class Monitor(Node):
         if record_measured:
             sub(PoseStamped, '/ee_pose_measured', self.on_measured, RECORD_QOS)
             sub(JointState, '/joint_states', self.on_joints, RECORD_QOS)
+        if record_commands:
+            sub(JointState, '/actuator_setpoints', self.on_command, RECORD_QOS)
         sub(String, '/trajectory_planner/state', self.on_planner_state, LATCHED_QOS)
         sub(String, '/redundancy_manager/state', self.on_manager_state, LATCHED_QOS)
         sub(DiagnosticArray, '/diagnostics', self.on_diagnostics, 50)
@@ -84,10 +90,21 @@ class Monitor(Node):
 
     def on_joints(self, msg):
         """Record the measured delta (stamped with the measurement time)."""
-        v = joint_values(msg, ('delta',))
+        v = joint_values(msg, JOINT_NAMES)
         self.seen.add('joints')
         if self.recording and v:
             self.rec.joints.append((to_ns(msg.header.stamp), *v['delta']))
+            if self.record_commands:
+                self.rec.positions.append((to_ns(msg.header.stamp),
+                                           *[v[n][0] for n in JOINT_NAMES]))
+
+    def on_command(self, msg):
+        """Record an actuator setpoint (all four positions, by name)."""
+        self.seen.add('commands')
+        v = joint_values(msg, JOINT_NAMES)
+        if self.recording:
+            q = [v[n][0] for n in JOINT_NAMES] if v else [math.nan] * 4
+            self.rec.commands.append((to_ns(msg.header.stamp), *q))
 
     def on_planner_state(self, msg):
         """Track the planner's state."""

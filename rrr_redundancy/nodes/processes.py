@@ -87,6 +87,7 @@ class ProcessGroup:
         self.env.setdefault('PYTHONUNBUFFERED', '1')
         self.shm_before = _fastdds_segments()
         self.logs = {}
+        self.killed: List[subprocess.Popen] = []
 
     def start(self, node: str, params=None, params_file=None, extra=()):
         """Start one node (a key of NODE_MODULES) as its own process."""
@@ -96,7 +97,7 @@ class ProcessGroup:
         if self.log_dir is not None:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             path = self.log_dir / f'{node}.log'
-            out = open(path, 'w', encoding='utf-8')
+            out = open(path, 'a', encoding='utf-8')      # a restarted node appends
             self.logs[node] = path
         proc = subprocess.Popen(cmd, env=self.env, stdin=subprocess.DEVNULL, stdout=out,
                                 stderr=subprocess.STDOUT, start_new_session=True)
@@ -105,6 +106,17 @@ class ProcessGroup:
         self.procs.append(proc)
         self.names.append(node)
         return proc
+
+    def kill(self, node: str, sig: int = signal.SIGKILL, timeout: float = 5.0) -> int:
+        """Kill the live process of ``node`` (default SIGKILL) and wait; return its exit code."""
+        for i, (n, p) in enumerate(zip(self.names, self.procs)):
+            if n == node and p.poll() is None:
+                os.kill(p.pid, sig)
+                code = p.wait(timeout)
+                del self.names[i], self.procs[i]      # no longer expected alive
+                self.killed.append(p)
+                return code
+        raise KeyError(f'no live process of {node!r}')
 
     def check_alive(self):
         """Raise RuntimeError naming any process that exited."""

@@ -70,8 +70,9 @@ class RedundancyManager(ParamNode):
                            1, 1000)
         timeout = self.param('settle_timeout', 5.0, 'fault if not settled after this (s)',
                              0.01, 600.0)
-        state_timeout = self.param('state_timeout', 0.5, 'fault when /joint_states is silent '
-                                   'this long during a run (s)', 1e-3, 60.0)
+        state_timeout = self.param('state_timeout', 0.2, 'fault (and hold the planner) when '
+                                   '/joint_states is silent this long during a run (s)',
+                                   1e-3, 60.0)
         clock_timeout = self.param('clock_timeout', 0.5, 'fault when the planner clock is '
                                    'silent this long during a run (s)', 1e-3, 60.0)
         self.mech = Mechanism.from_yaml(path)
@@ -233,9 +234,10 @@ class RedundancyManager(ParamNode):
         except Exception as exc:  # noqa: B902 - the service call failed
             self.get_logger().warning(f'hold {flag} failed: {exc}')
             return
-        if flag and (res.success or 'cannot hold' in res.message):
+        if flag and (res.success or 'cannot hold' in res.message or
+                     'already held' in res.message):
             self.ex.planner_held(res.message)
-        elif not flag and res.success:
+        elif not flag and (res.success or 'not held' in res.message):
             self.ex.resumed()
         self.get_logger().info(f'planner hold {flag}: {res.message}')
         self.after_event()

@@ -26,9 +26,10 @@ from std_srvs.srv import SetBool, Trigger
 
 from .common import LATCHED_QOS, ParamNode, PATH_QOS, run, STREAM_QOS
 from ..config import config_file
+from ..mechanism import Mechanism
 from ..runtime.gates import Watchdog
 from ..runtime.messages import from_ns, path_msg, pose_stamped, vertices_msg
-from ..runtime.planner import DONE, IDLE, PlannerCore, sample_path
+from ..runtime.planner import DONE, IDLE, PlannerCore, sample_path, unreachable
 from ..trajectories import load_trajectories
 
 RELOAD = ('trajectories_file', 'trajectory', 'phi', 'duration')
@@ -39,6 +40,10 @@ class TrajectoryPlanner(ParamNode):
 
     def __init__(self, **kwargs):
         super().__init__('trajectory_planner', **kwargs)
+        mech_path = self.param('mechanism_file', '', 'mechanism YAML ("" = the installed '
+                               'config/mechanism.yaml): a trajectory must be reachable',
+                               read_only=True) or config_file('mechanism.yaml')
+        self.mech = Mechanism.from_yaml(mech_path)
         self.param('trajectories_file', '', 'trajectories YAML ("" = the installed '
                    'config/trajectories.yaml)')
         self.param('trajectory', 't_I', 'name of the trajectory in the file')
@@ -96,6 +101,9 @@ class TrajectoryPlanner(ParamNode):
         trajs = load_trajectories(path, phi=v['phi'], duration=v['duration'],
                                   names=[v['trajectory']])
         traj = trajs[v['trajectory']]
+        why = unreachable(self.mech, traj, v['path_dt'])
+        if why:
+            raise ValueError(f'{path}: trajectory {traj.name!r} {why}')
         core = PlannerCore(traj, 1.0 / v['rate_hz'], v['vertex_handshake'],
                            v['hold_ramp_time'])
         self.core = core

@@ -151,7 +151,7 @@ class PlannerCore:
         if self.phase in (IDLE, DONE):
             return False, f'cannot {"hold" if flag else "resume"}: the planner is {self.phase}'
         if flag == self.held:
-            return True, 'already held' if flag else 'not held'
+            return False, 'already held' if flag else 'cannot resume: not held'
         self.held = bool(flag)
         self.scaling.target = 0.0 if flag else 1.0
         return True, ('holding: ramping to rest' if flag else 'resuming') + \
@@ -221,3 +221,22 @@ def sample_path(trajectory, dt: float):
     """Return (t (n,), poses (n, 3)) of the whole path every ``dt`` s, vertices included."""
     s = trajectory.sample(dt)
     return s.t, np.asarray(s.pose)
+
+
+def unreachable(mechanism, trajectory, dt: float = 0.01, n_delta: int = 41) -> str:
+    """
+    Return why the path leaves the workspace ('' if every pose is reachable).
+
+    Every pose of the path sampled every ``dt`` s (vertices included) must be reachable at
+    some delta of the stroke (``n_delta`` values); the strategies then check |det A|.
+    """
+    _, poses = sample_path(trajectory, dt)
+    lo, hi = mechanism.prismatic[0].stroke if mechanism.prismatic else (0.0, 0.0)
+    deltas = np.linspace(lo, hi, n_delta)
+    _, ok = mechanism.inverse_kinematics(poses[:, None, :], deltas[None, :])
+    bad = np.nonzero(~np.any(np.all(ok, axis=-1), axis=1))[0]
+    if bad.size == 0:
+        return ''
+    p = np.round(poses[bad[0]], 4).tolist()
+    return f'leaves the workspace: {bad.size} of {len(poses)} sampled poses are unreachable ' \
+           f'at every delta of the stroke, the first at (x, y, phi) = {p}'

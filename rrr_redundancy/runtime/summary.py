@@ -29,6 +29,12 @@ class Recording:
     deltas: List[Tuple[int, float, float]] = dataclasses.field(default_factory=list)
     measured: List[Tuple[int, float, float, float]] = dataclasses.field(default_factory=list)
     joints: List[Tuple[int, float, float]] = dataclasses.field(default_factory=list)
+    #: /actuator_setpoints: (stamp ns, theta_1, theta_2, theta_3, delta), when recorded
+    commands: List[Tuple[int, float, float, float, float]] = dataclasses.field(
+        default_factory=list)
+    #: /joint_states positions (stamp ns, theta_1, theta_2, theta_3, delta), when recorded
+    positions: List[Tuple[int, float, float, float, float]] = dataclasses.field(
+        default_factory=list)
     manager_states: List[Tuple[int, str]] = dataclasses.field(default_factory=list)
     planner_states: List[Tuple[int, str]] = dataclasses.field(default_factory=list)
 
