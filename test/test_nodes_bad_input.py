@@ -1,8 +1,9 @@
 """
 Bad input to kinematics, sent from another process (this one).
 
-Kinematics and the mock driver run as their own processes. This process plays the planner and the manager: it streams a valid pose and delta setpoint
-pair at 100 Hz (same stamps), and injects one bad message at a time. Each time: an ERROR on
+Kinematics and the mock driver run as their own processes. This process plays the planner
+and the manager: it streams a valid pose and delta setpoint pair at 100 Hz (same stamps),
+and injects one bad message at a time. Each time: an ERROR on
 /diagnostics from kinematics whose message names the problem, the stream goes on (valid
 setpoints after the bad one are published), kinematics keeps running, and the whole
 /actuator_setpoints stream passes the audit (finite, in limits, steps within the velocity
