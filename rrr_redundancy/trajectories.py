@@ -215,7 +215,11 @@ def polygon(vertices, phi, duration, closed=True, name='polygon', time_quantum=0
         Name and free text, kept with the trajectory.
 
     """
-    v = np.asarray(vertices, dtype=float)
+    try:
+        v = np.asarray(vertices, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f'{name}: vertices must be a list of [x, y] numbers (m), got '
+                         f'{vertices!r}') from None
     if v.ndim != 2 or v.shape[1] != 2 or len(v) < 2:
         raise ValueError(f'{name}: vertices must have shape (n, 2) with n >= 2, got {v.shape}')
     if not np.all(np.isfinite(v)):

@@ -12,6 +12,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -82,7 +83,8 @@ class ParamNode(Node):
             if check is not None:
                 why = check(p.value)
                 if why:
-                    return SetParametersResult(successful=False, reason=f'{p.name}: {why}')
+                    return SetParametersResult(successful=False,
+                                               reason=f'{p.name} = {p.value!r}: {why}')
         if self.ready:
             why = self.apply_parameters(params)
             if why:
@@ -184,7 +186,7 @@ def run(node_factory, args=None):
     try:
         made = node_factory()
         nodes = made if isinstance(made, (list, tuple)) else [made]
-    except (ValueError, OSError) as exc:
+    except (ValueError, OSError, ParameterException) as exc:
         print(f'{os.path.basename(sys.argv[0])}: {exc}', file=sys.stderr)
         for n in nodes:
             n.destroy_node()
