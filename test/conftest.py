@@ -45,11 +45,11 @@ def process_group(tmp_path_factory):
 
 def make_session(ctx, group, name='test_monitor', **monitor_options):
     """Return a Session with a Monitor on ``ctx`` that checks the group's processes."""
-    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.experimental import EventsExecutor
 
     from rrr_redundancy.nodes.monitor import Monitor, Session
     mon = Monitor(name, context=ctx, **monitor_options)
-    executor = SingleThreadedExecutor(context=ctx)
+    executor = EventsExecutor(context=ctx)     # keeps up with the recorded streams
     executor.add_node(mon)
     return Session(mon, executor, check=group.check_alive)
 

@@ -112,6 +112,7 @@ def test_a_fault_is_cleared_by_a_new_start(setup):
     mech, act, traj = setup
     ex = PlanExecutor(mech, act, 'discrete', settle_timeout=0.1)
     ex.set_trajectory(traj)
+    ex.on_measured(0.0, 0.0)               # the robot's delta (then it reads 0.4: no settling)
     ex.on_clock(0, 0.0, 0, 0.0, 'waiting_at_vertex 0')
     for i in range(1, 200):
         ex.on_clock(i * 2_000_000, 0.0, 0, 0.0, 'waiting_at_vertex 0')

@@ -93,6 +93,7 @@ class HardwareInterface(ParamNode):
         fault = self.gate.check_watchdogs(self.now_ns())
         if fault:
             self.get_logger().error(f'{fault}: disabled')
+            self.publish_diagnostics()
 
     def publish_diagnostics(self):
         """Publish the gate's state."""

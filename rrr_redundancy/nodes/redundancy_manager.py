@@ -70,7 +70,7 @@ class RedundancyManager(ParamNode):
                            1, 1000)
         timeout = self.param('settle_timeout', 5.0, 'fault if not settled after this (s)',
                              0.01, 600.0)
-        state_timeout = self.param('state_timeout', 0.2, 'fault (and hold the planner) when '
+        state_timeout = self.param('state_timeout', 0.3, 'fault (and hold the planner) when '
                                    '/joint_states is silent this long during a run (s)',
                                    1e-3, 60.0)
         clock_timeout = self.param('clock_timeout', 0.5, 'fault when the planner clock is '
@@ -87,6 +87,7 @@ class RedundancyManager(ParamNode):
         self.hold_client = self.create_client(SetBool, '/trajectory_planner/hold')
         self.create_service(Trigger, '~/reset', self.on_reset)
         self.hold_in_flight = None
+        self.last_timer_ns = None
         self.create_subscription(Path, '/planned_vertices', self.on_vertices, PATH_QOS)
         self.create_subscription(TimeReference, '/trajectory_planner/clock', self.on_clock,
                                  STREAM_QOS)
@@ -159,7 +160,9 @@ class RedundancyManager(ParamNode):
     def on_timer(self):
         """Watchdogs; keep the delta setpoint alive without clock ticks; retry; heartbeat."""
         now = self.now_ns()
-        self.ex.check_watchdogs(now)
+        if self.last_timer_ns is not None and now - self.last_timer_ns < 100_000_000:
+            self.ex.check_watchdogs(now)    # (after a long callback the queue drains first)
+        self.last_timer_ns = now
         cmd = self.ex.keepalive(now)
         if cmd is not None:
             self.publish_delta(cmd)

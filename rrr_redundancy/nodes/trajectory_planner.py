@@ -175,16 +175,24 @@ class TrajectoryPlanner(ParamNode):
         self.manager_state = msg.data
 
     def check_manager(self):
-        """Hold when the manager is silent or in fault while the trajectory runs."""
+        """
+        Hold when the manager falls silent or into a fault while the trajectory runs.
+
+        Edge-triggered: once per episode, so that an explicit resume (the manager's reset,
+        or an operator's ~/hold false) is not overridden while the fault state still shows.
+        """
         core = self.core
-        if not core.handshake or core.phase in (IDLE, DONE) or core.held:
-            return
         now = self.now_ns()
         why = ''
         if self.manager_dog.expired(now):
             why = f'no /redundancy_manager/state for {self.manager_dog.age(now):.3f} s'
         elif self.manager_state.startswith('fault'):
             why = f'the redundancy manager is in {self.manager_state.split(" |")[0]}'
+        if not why:
+            self.manager_hold = ''
+            return
+        if not core.handshake or core.phase in (IDLE, DONE) or core.held or self.manager_hold:
+            return
         if why:
             ok, text = core.hold(True)
             self.manager_hold = why

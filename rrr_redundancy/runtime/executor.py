@@ -90,7 +90,7 @@ class PlanExecutor:
     def __init__(self, mechanism, actuator, strategy: str = 'discrete',
                  options: Optional[StrategyOptions] = None, settle_tol: float = 1e-4,
                  settle_vel_tol: float = 5e-3, settle_count: int = 3,
-                 settle_timeout: float = 5.0, state_timeout: float = 0.2,
+                 settle_timeout: float = 5.0, state_timeout: float = 0.3,
                  clock_timeout: float = 0.5):
         reason = check_strategy(strategy)
         if reason:
@@ -168,6 +168,9 @@ class PlanExecutor:
         self.trajectory = trajectory
         self.plan = None
         if self.phase == 'fault':
+            if (self.planner_state or 'idle').split(' ')[0] not in ('idle', 'done'):
+                return True, f'trajectory {trajectory.name!r} kept; still in fault ' \
+                             f'({self.fault}): reset to recover'
             self.phase, self.fault = 'idle', None
         self._plan(0, self.delta_cmd)
         if self.planner_state is not None and self.phase == 'idle':
@@ -333,6 +336,8 @@ class PlanExecutor:
             self.phase, self.fault, self.plan = 'idle', None, None
         if self.phase == 'fault' or self.trajectory is None:
             return
+        if self.measured is None:
+            return                  # no run before the actual delta is known (on_measured)
         if word == 'waiting_at_vertex' and k is not None:
             self._at_vertex(k, now_ns)
         elif word in ('running', 'holding', 'held') and k is not None:
@@ -471,8 +476,11 @@ class PlanExecutor:
         if self.measured is None and self.phase in ('idle', 'done'):
             self.delta_cmd = self.target = float(delta)   # command what the robot has
             self.log.append(f'measured delta {delta:.5f} m taken as the commanded one')
+            self.measured, self.measured_ns = (delta, velocity), now_ns
             if self.trajectory is not None and self.phase == 'idle':
                 self._plan(0, self.delta_cmd)
+            if self.planner_state is not None:        # a start that waited for it
+                self.on_planner_state(self.planner_state, now_ns or 0)
         self.measured = (delta, velocity)
         self.measured_ns = now_ns
         if self.phase != 'settling':

@@ -5,8 +5,10 @@ Four actuators (theta_1..3 in rad, delta in m) with position and velocity limits
 with an acceleration limit, read back quantized at the resolution (0.025 deg, 40 um).
 
 Model: an ideal servo for feasible command streams. At each tick the latest command is
-applied exactly when it is within the position limits and the :class:`~.gates.StepGate`
-rules (per-actuator velocity limit over the commands' stamps, plus slack) and, for delta, the
+applied exactly when it is within the position limits, within one tick's travel at v_max of
+the current positions (so the positions never jump, whatever the commands did, e.g. after
+dropped commands), within the :class:`~.gates.StepGate` rules (per-actuator velocity limit
+over the commands' stamps, plus slack) and, for delta, the
 change of its commanded velocity is within ``a_max (dt + slack)``; otherwise the actuators
 slew toward it, thetas at v_max, delta with a braking-curve tracker at v_max and a_max.
 ``at_command`` says whether the positions are those of a command (the measured pose is then
@@ -101,15 +103,15 @@ class MockActuators:
 
     def _track(self, stamp, q, vd, dt):
         feasible = False
-        if self.at_command and self.steps.check(stamp, q) is None:
+        in_reach = bool(np.all(np.abs(q - self.pos) <= self.v_max * dt * (1.0 + 1e-9)))
+        if self.at_command and in_reach and self.steps.check(stamp, q) is None:
             feasible = True
             if self.applied_stamp is not None:
                 dts = max((stamp - self.applied_stamp) * 1e-9, 0.0)
                 feasible = abs(vd - self.applied_vel) <= \
                     self.a_max * (dts + self.slack) * 1.001
         elif not self.at_command:
-            # catching up after a slew: within one tick's travel
-            feasible = bool(np.all(np.abs(q - self.pos) <= self.v_max * dt))
+            feasible = in_reach          # catching up after a slew: within one tick's travel
         if feasible:
             self.pos = q.copy()
             self.steps.accept(stamp, q)

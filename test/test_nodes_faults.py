@@ -1,0 +1,219 @@
+"""
+Faults of the node suite: processes killed and restarted, stuck actuator, lost commands.
+
+Processes are killed with SIGKILL and restarted; the delta actuator sticks; commands are
+dropped and delayed. Every node is its own process; each test starts its own suite.
+
+Each test audits the whole /actuator_setpoints stream it recorded (nothing unsafe commanded)
+and checks that nothing moves while the suite is in fault, until the explicit restart
+(``/redundancy_manager/reset``), after which the run completes.
+"""
+
+import math
+
+from conftest import close_session, make_session
+import numpy as np
+import pytest
+
+DURATION = 1.5
+RATE_HZ = 200.0
+MOCK_RATE_HZ = 250.0
+V_MAX = [20.0, 20.0, 20.0, 3.0]
+PARAMS = {}
+
+
+def _traj():
+    from rrr_redundancy.config import config_file
+    from rrr_redundancy.trajectories import load_trajectories
+    return load_trajectories(config_file('trajectories.yaml'), phi=0.0,
+                             duration=DURATION)['t_I']
+
+
+def _mock_params():
+    v0 = _traj().vertices[0]
+    return {'initial_pose': [float(v0[0]), float(v0[1]), 0.0], 'rate_hz': MOCK_RATE_HZ}
+
+
+@pytest.fixture
+def suite(ros_context, tmp_path):
+    """Start the four nodes (own group per test); yield (session, group)."""
+    from rrr_redundancy.nodes.processes import ProcessGroup
+    group = ProcessGroup(log_dir=str(tmp_path / 'logs'))
+    session = None
+    try:
+        group.start('mock_driver', _mock_params())
+        group.start('kinematics')
+        group.start('redundancy_manager', {'strategy': 'discrete', 'settle_timeout': 1.0})
+        group.start('trajectory_planner', {'duration': DURATION, 'rate_hz': RATE_HZ})
+        session = make_session(ros_context, group, name='fault_monitor',
+                               record_commands=True)
+        session.wait_ready(timeout=30.0)
+        yield session, group
+    finally:
+        if session is not None:
+            close_session(session)
+        group.stop()
+
+
+def _now(session):
+    return session.mon.get_clock().now().nanoseconds
+
+
+def _trigger(session, service):
+    from std_srvs.srv import Trigger
+    client = session.mon.create_client(Trigger, service)
+    res = session.call(client, Trigger.Request(), 10.0, service)
+    session.mon.destroy_client(client)
+    return res.success, res.message
+
+
+def _start_and_wait_for(session, state):
+    session.mon.rec.clear()
+    session.mon.recording = True
+    ok, msg = session.start()
+    assert ok, msg
+    session.spin_until(lambda: (session.mon.planner_state or '').startswith(state), 20.0,
+                       f'the planner {state}')
+
+
+def _manager(session):
+    return session.mon.manager_state or ''
+
+
+def _audit(session):
+    from rrr_redundancy.config import config_file
+    from rrr_redundancy.mechanism import Mechanism
+    from rrr_redundancy.runtime.audit import audit_commands
+    rec = session.mon.rec
+    poses = {s[0]: s[1:] for s in rec.setpoints}
+    return audit_commands(list(rec.commands), Mechanism.from_yaml(config_file(
+        'mechanism.yaml')), 2e-3, [(-2 * math.pi, 2 * math.pi)] * 3, V_MAX, 5e-3, 0.1,
+        poses=poses)
+
+
+def _finish_after_reset(session, group):
+    ok, msg = _trigger(session, '/redundancy_manager/reset')
+    assert ok, msg
+    try:
+        session.spin_until(lambda: session.mon.planner_state == 'done', 30.0,
+                           'the run to complete after the reset')
+    except TimeoutError as exc:
+        raise AssertionError(f'{exc}\n{group.tail(20)}') from None
+    session.spin_for(0.3)
+    assert not _manager(session).startswith('fault'), _manager(session)
+
+
+def _still(rec_list, since_ns, tol=1e-12):
+    """Return the largest change of the recorded vectors after ``since_ns``."""
+    xs = np.array([x[1:] for x in rec_list if x[0] >= since_ns])
+    return 0.0 if len(xs) < 2 else float(np.max(np.abs(xs - xs[0])))
+
+
+def test_mock_driver_killed_mid_trajectory(suite):
+    """Watchdogs hold, manager faults; after the driver is back nothing moves until reset."""
+    session, group = suite
+    _start_and_wait_for(session, 'running 1')
+    t_kill = _now(session)
+    group.kill('mock_driver')
+    session.spin_until(lambda: _manager(session).startswith('fault no /joint_states'), 3.0,
+                       'the manager fault')
+    session.spin_until(lambda: session.mon.planner_state == 'held 1', 3.0, 'the planner held')
+    session.spin_until(lambda: 'no /joint_states' in session.diagnostics('kinematics').get(
+        '_message', ''), 3.0, 'the kinematics watchdog')
+    session.spin_for(0.5)
+    last = max(c[0] for c in session.mon.rec.commands)
+    assert last < t_kill + 1_300_000_000                    # kinematics holds
+    group.start('mock_driver', _mock_params())             # the driver is back
+    t_back = _now(session)
+    session.spin_until(lambda: any(p[0] > t_back for p in session.mon.rec.positions), 20.0,
+                       'joint states again')
+    # the new mock starts at its initial pose and takes the first command it receives as
+    # where the robot stands (start_at_first_command); from then on nothing may move
+    held = np.array(session.mon.rec.commands[-1][1:])
+
+    def at_held():
+        p = session.mon.rec.positions[-1]
+        return p[0] > t_back and np.max(np.abs(np.array(p[1:]) - held)) < 1e-3
+    session.spin_until(at_held, 20.0, 'the new driver at the held setpoint')
+    t_up = session.mon.rec.positions[-1][0]
+    session.spin_for(1.5)
+    assert session.mon.planner_state == 'held 1'
+    assert _manager(session).startswith('fault')
+    after = [c for c in session.mon.rec.commands if c[0] > t_back]
+    assert after, 'kinematics forwards the held setpoint again'
+    assert _still(after, t_back) <= 1e-12                  # nothing moves
+    assert _still(session.mon.rec.positions, t_up) <= 1e-12
+    _finish_after_reset(session, group)
+    assert _audit(session) == []
+
+
+def test_planner_killed_kinematics_keeps_the_last_setpoint(suite):
+    session, group = suite
+    _start_and_wait_for(session, 'running 1')
+    group.kill('trajectory_planner')
+    t_kill = _now(session)
+    session.spin_until(lambda: _manager(session).startswith('fault no the planner clock'),
+                       3.0, 'the manager fault')
+    session.spin_until(lambda: 'no /ee_pose_setpoint' in session.diagnostics(
+        'kinematics').get('_message', ''), 3.0, 'kinematics reporting the silent planner')
+    session.spin_for(0.5)
+    assert max(c[0] for c in session.mon.rec.commands) <= t_kill   # nothing extrapolated
+    assert _still(session.mon.rec.positions, t_kill + 200_000_000) <= 1e-12
+    assert _audit(session) == []
+
+
+def test_stuck_delta_times_out_and_holds(suite):
+    session, group = suite
+    res = session.set_parameters('mock_driver', {'fault_stuck_joint': 'delta'})
+    assert res == [(True, '')]
+    _start_and_wait_for(session, 'waiting_at_vertex 0')
+    t0 = _now(session)
+    session.spin_until(lambda: 'did not settle' in _manager(session), 5.0, 'the timeout')
+    session.spin_until(lambda: (session.mon.planner_state or '').startswith(
+        'waiting_at_vertex 0'), 2.0, 'the planner still waiting')
+    session.spin_for(1.0)
+    assert session.mon.planner_state.startswith('waiting_at_vertex 0')
+    assert _still(session.mon.rec.setpoints, t0) <= 1e-9      # the end-effector stays held
+    assert session.set_parameters('mock_driver', {'fault_stuck_joint': ''}) == [(True, '')]
+    _finish_after_reset(session, group)
+    assert _audit(session) == []
+
+
+@pytest.mark.parametrize('fault', [{'fault_drop_commands': True},
+                                   {'fault_command_delay': 0.05}])
+def test_dropped_or_delayed_commands_make_no_jump(suite, fault):
+    from rrr_redundancy.runtime.mock import RESOLUTION
+    session, group = suite
+    _start_and_wait_for(session, 'running 1')
+    assert session.set_parameters('mock_driver', fault) == [(True, '')]
+    session.spin_for(0.2)
+    off = {k: (False if isinstance(v, bool) else 0.0) for k, v in fault.items()}
+    assert session.set_parameters('mock_driver', off) == [(True, '')]
+    session.spin_until(lambda: session.mon.planner_state == 'done', 30.0, 'the end')
+    session.spin_for(0.3)
+    pos = np.array(session.mon.rec.positions)
+    step = np.abs(np.diff(pos[:, 1:], axis=0))
+    # per simulation tick (the mock's nominal period): at most v_max, plus the quantization
+    allowed = np.asarray(V_MAX) / MOCK_RATE_HZ * 1.001 + np.asarray(RESOLUTION) + 1e-12
+    assert np.all(step <= allowed), np.max(step - allowed, axis=0)
+    assert _audit(session) == []
+
+
+def test_manager_restarted_mid_run(suite):
+    session, group = suite
+    _start_and_wait_for(session, 'running 1')
+    group.kill('redundancy_manager')
+    # held in segment 1, or at vertex 2 if the segment ended within the manager timeout
+    stopped = ('held 1', 'waiting_at_vertex 2')
+    session.spin_until(lambda: 'no /redundancy_manager/state' in session.diagnostics(
+        'trajectory_planner').get('_message', ''), 3.0, 'the planner to hold without it')
+    session.spin_until(lambda: session.mon.planner_state in stopped, 3.0, 'the planner held')
+    group.start('redundancy_manager', {'strategy': 'discrete', 'settle_timeout': 1.0})
+    session.spin_until(lambda: 'started during a run' in _manager(session), 20.0,
+                       'the new manager to refuse to take over silently')
+    t0 = _now(session)
+    session.spin_for(0.5)
+    assert session.mon.planner_state in stopped, group.tail(15)
+    assert _still(session.mon.rec.setpoints, t0) <= 1e-12
+    _finish_after_reset(session, group)
+    assert _audit(session) == []
