@@ -161,6 +161,7 @@ def main(argv=None):
             node.destroy_node()
         rclpy.try_shutdown()
         group.stop()
+        group.cleanup_shm()           # this process's own segments, unmapped by now
 
     print(f'## Node suite: planner at {args.rate:g} Hz, mock driver at {args.mock_rate:g} Hz, '
           f't_I, {args.duration:g} s motion, one process per node ({os.cpu_count()} cores)\n')

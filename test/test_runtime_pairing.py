@@ -47,17 +47,47 @@ def test_an_early_delta_waits_for_its_pose():
     assert [(x.delta, x.stamp_ns) for x in p.on_pose(pose(1), MS)] == [(0.005, MS)]
 
 
-def test_a_missing_delta_releases_the_waiting_pose_at_the_next_pose():
-    p = SetpointPairing()
+def test_a_missing_delta_releases_the_waiting_poses_after_max_wait():
+    p = SetpointPairing(max_wait_ns=20 * MS)
     p.on_delta(0.0, 0.0, 0)
     for k in range(3):
         p.on_pose(pose(k), k * MS)
-        p.on_delta(1e-3 * k, 0.0, k * MS)
+        p.on_delta(1e-3 * k, 1.0, k * MS)
     assert p.streaming
     assert p.on_pose(pose(3), 3 * MS) == []          # waits for delta 3, which never comes
-    out = p.on_pose(pose(4), 4 * MS)
-    assert [(x.stamp_ns, x.delta) for x in out] == [(3 * MS, 2e-3), (4 * MS, 2e-3)]
-    assert not p.streaming
+    out = []
+    for k in range(4, 24):
+        out += p.on_pose(pose(k), k * MS)             # all released after max_wait (20 ms)
+    assert [(x.stamp_ns, x.delta) for x in out] == [(k * MS, 2e-3) for k in range(3, 24)]
+    p.on_delta(0.0, 0.0, 24 * MS)
+    assert not p.streaming and not p.pending
+    assert [x.stamp_ns for x in p.on_pose(pose(25), 25 * MS)] == [25 * MS]   # at once again
+
+
+def test_a_delta_at_rest_does_not_hold_the_pose_back():
+    """Streamed deltas with zero velocity (settling): each pose goes at once."""
+    p = SetpointPairing()
+    p.on_delta(0.0, 0.0, 0)
+    for k in range(10):
+        assert [x.stamp_ns for x in p.on_pose(pose(k), k * MS)] == [k * MS]
+        p.on_delta(0.01, 0.0, k * MS)
+
+
+def test_a_late_manager_delays_delta_in_order():
+    """A streaming manager falling 5 ticks behind: each pose still gets its own delta."""
+    p = SetpointPairing(max_wait_ns=20 * MS)
+    p.on_delta(0.0, 0.0, 0)
+    out = []
+    for k in range(10):                               # answered at once: streaming
+        out += p.on_pose(pose(k), k * MS)
+        out += p.on_delta(1e-3 * k, 1.0, k * MS)
+    for k in range(10, 40):                           # then 5 ticks late
+        out += p.on_pose(pose(k), k * MS)
+        if k >= 15:
+            out += p.on_delta(1e-3 * (k - 5), 1.0, (k - 5) * MS)
+    assert [x.stamp_ns for x in out] == sorted(x.stamp_ns for x in out)
+    paired = {x.stamp_ns // MS: x.delta for x in out}
+    assert all(paired[k] == 1e-3 * k for k in range(10, 30))
 
 
 def test_a_delta_alone_publishes_nothing():
@@ -88,9 +118,9 @@ def test_every_pose_goes_out_once_in_stamp_order(events):
             sent.append(k * MS)
             out += p.on_pose(pose(k), k * MS)
         if answer:
-            out += p.on_delta(1e-3 * k, 0.0, (k + offset) * MS)
+            out += p.on_delta(1e-3 * k, float(offset % 2), (k + offset) * MS)
     stamps = [x.stamp_ns for x in out]
     assert stamps == sorted(set(stamps))
     assert set(stamps) <= set(sent)
-    assert set(sent) - set(stamps) <= {sent[-1]} if sent else not stamps
+    assert set(sent) - set(stamps) == {stamp for _, stamp in p.pending}
     assert all(x.pose == pose(x.stamp_ns // MS) for x in out)

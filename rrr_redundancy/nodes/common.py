@@ -25,7 +25,7 @@ from ..runtime.messages import status
 PACKAGE = 'rrr_redundancy'
 
 #: streams (setpoints, states at the control rate): reliable, volatile
-STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 #: latched: the last message(s) reach late subscribers

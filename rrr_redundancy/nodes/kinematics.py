@@ -68,7 +68,11 @@ class Kinematics(ParamNode):
         self.create_subscription(PoseStamped, '/ee_pose_setpoint', self.on_pose, STREAM_QOS)
         self.create_subscription(JointState, '/delta_setpoint', self.on_delta, STREAM_QOS)
         self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS)
-        self.pairing = SetpointPairing()
+        self.pairing = SetpointPairing(int(round(self.param(
+            'delta_wait', 0.05, 'while the manager streams a moving delta, a pose setpoint '
+            'waits up to this long (s) for the delta of its stamp, then goes with the latest',
+            0.0, 1.0,
+            read_only=True) * 1e9)))
         self.last_error_ns = self.last_log_ns = 0
         self.published = 0
         self.refused = 0

@@ -7,10 +7,12 @@ strategies in motion, reconfigurations) or only now and then as a keep-alive. Th
 node publishes **exactly one actuator setpoint per pose setpoint, with its stamp**, in stamp
 order:
 
-* while the manager streams (it answered the two previous ticks), a pose setpoint waits for
-  the delta setpoint of its stamp and goes out with it; if that delta has not come when the
-  next pose setpoint arrives, it goes out with the latest delta (and the stream counts as
-  ended);
+* while the manager streams (it answered the two previous ticks) a moving delta (the latest
+  delta setpoint has a non-zero velocity), a pose setpoint waits for the delta setpoint of
+  its stamp and goes out with it (delta at rest: the pairing does not matter, it goes at
+  once); if that delta has not come when a
+  pose setpoint ``max_wait_ns`` newer arrives, the stream counts as ended and every waiting
+  pose setpoint goes out, in order, with the latest delta;
 * otherwise it goes out at once with the latest delta;
 * a delta setpoint that arrives before the pose setpoint of its stamp is kept for it.
 
@@ -21,7 +23,8 @@ planner is gone) publishes nothing.
 
 from __future__ import annotations
 
-from typing import Dict, List, NamedTuple, Optional, Tuple
+import collections
+from typing import Deque, Dict, List, NamedTuple, Optional, Tuple
 
 #: delta setpoints kept ahead of their pose setpoint (a few ticks are plenty)
 MAX_EARLY = 16
@@ -37,11 +40,18 @@ class Pair(NamedTuple):
 
 
 class SetpointPairing:
-    """Turn the pose and delta setpoint streams into one :class:`Pair` per pose setpoint."""
+    """
+    Turn the pose and delta setpoint streams into one :class:`Pair` per pose setpoint.
 
-    def __init__(self):
+    ``max_wait_ns``: how long (in pose stamps) a pose setpoint waits for its delta while the
+    manager streams; after that it goes with the latest delta (a late manager then delays
+    delta smoothly instead of making it jump when its setpoints catch up).
+    """
+
+    def __init__(self, max_wait_ns: int = 50_000_000):
+        self.max_wait_ns = int(max_wait_ns)
         self.delta: Optional[Tuple[float, float]] = None   # latest (delta, velocity)
-        self.pending: Optional[Tuple[Tuple[float, float, float], int]] = None
+        self.pending: Deque[Tuple[Tuple[float, float, float], int]] = collections.deque()
         self.early: Dict[int, Tuple[float, float]] = {}
         self.pose_stamps: List[int] = []                   # the last two pose stamps
         self.answered = 0        # consecutive pose stamps the manager answered
@@ -51,6 +61,11 @@ class SetpointPairing:
     def streaming(self) -> bool:
         """Return True when the manager answered the two previous ticks."""
         return self.answered >= 2
+
+    @property
+    def moving(self) -> bool:
+        """Return True when the latest delta setpoint has a non-zero velocity."""
+        return self.delta is not None and self.delta[1] != 0.0
 
     def is_stale(self, stamp_ns: int) -> bool:
         """Return True if a pose setpoint with this stamp is not newer than the last one."""
@@ -63,37 +78,43 @@ class SetpointPairing:
         self.last_stamp = stamp
         return [Pair(pose, delta[0], delta[1], stamp)]
 
+    def _release(self, until_stamp: Optional[int] = None) -> List[Pair]:
+        """Send the waiting poses older than ``until_stamp`` (all if None) with the latest."""
+        out: List[Pair] = []
+        while self.pending and (until_stamp is None or self.pending[0][1] < until_stamp):
+            out += self._pair(*self.pending.popleft(), self.delta)
+            self.answered = 0
+        return out
+
     def on_pose(self, pose: Tuple[float, float, float], stamp_ns: int) -> List[Pair]:
-        """Take a pose setpoint; return the pairs to solve now (0, 1 or 2)."""
+        """Take a pose setpoint; return the pairs to solve now, in stamp order."""
         out: List[Pair] = []
         if self.is_stale(stamp_ns):
             return out                         # refused by the caller (is_stale)
-        if self.pending is not None:           # its delta did not come in time
-            out += self._pair(*self.pending, self.delta)
-            self.pending = None
-            self.answered = 0
         self.pose_stamps = (self.pose_stamps + [stamp_ns])[-2:]
         older = sorted(s for s in self.early if s < stamp_ns)
         for s in older:                        # deltas for poses that never came: the
             self.delta = self.early.pop(s)     # newest is the latest delta
         if stamp_ns in self.early:
+            out += self._release()
             self.delta = self.early.pop(stamp_ns)
             self.answered += 1
             out += self._pair(pose, stamp_ns, self.delta)
-        elif self.streaming:
-            self.pending = (pose, stamp_ns)
+        elif (self.streaming and self.moving) or self.pending:   # wait for its delta
+            self.pending.append((pose, stamp_ns))
+            if stamp_ns - self.pending[0][1] >= self.max_wait_ns:
+                out += self._release()         # the stream ended (or lags too much): all
         else:
             out += self._pair(pose, stamp_ns, self.delta)
         return out
 
     def on_delta(self, delta: float, velocity: float, stamp_ns: int) -> List[Pair]:
-        """Take a delta setpoint; return the pairs to solve now (0 or 1)."""
-        if self.pending is not None and stamp_ns == self.pending[1]:
+        """Take a delta setpoint; return the pairs to solve now, in stamp order."""
+        if any(stamp == stamp_ns for _, stamp in self.pending):
+            out = self._release(stamp_ns)      # their deltas were lost: the latest
             self.delta = (delta, velocity)
             self.answered += 1
-            pose, stamp = self.pending
-            self.pending = None
-            return self._pair(pose, stamp, self.delta)
+            return out + self._pair(*self.pending.popleft(), self.delta)
         if not self.pose_stamps or stamp_ns > self.pose_stamps[-1]:
             if len(self.early) < MAX_EARLY:    # ahead of its pose setpoint
                 self.early[stamp_ns] = (delta, velocity)

@@ -1,0 +1,232 @@
+"""
+Load benchmark of the node suite: trajectories back to back at 1 kHz for a long time.
+
+The four nodes run as separate processes (planner at ``--rate`` Hz, default 1000; mock
+driver at 500 Hz); t_I runs again and again with ``--strategy`` (default discrete) for
+``--duration`` seconds (default 600) after ``--warmup`` seconds (default 5) of the same
+load that are not counted. A lean monitor in this process (EventsExecutor)
+records the stamps of /ee_pose_setpoint and /actuator_setpoints and every actuator setpoint.
+Per window of ``--window`` seconds it reports: pose setpoints, lost ones (a pose setpoint
+with no actuator setpoint of its stamp; the last second of a window waits for the next one),
+the latency from the pose stamp to the receipt of the actuator setpoint here (p50, p99, max),
+the resident memory of every node process, and at the end the audit of every actuator
+setpoint (nothing unsafe) and the kinematics' refusals.
+
+Run: ``.venv/bin/python benchmarks/bench_load.py [--duration 600] [--json out.json]``
+(sets LOCALHOST discovery and a random ROS_DOMAIN_ID unless given). Prints a Markdown table;
+exits 1 if a setpoint was lost or the audit found anything (the CI test runs it for 30 s).
+"""
+
+import argparse
+import json
+import math
+import os
+import random
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+NODES = ('trajectory_planner', 'redundancy_manager', 'kinematics', 'mock_driver')
+
+
+def rss_mb(pid):
+    """Return the resident set size of a process in MB (Linux /proc)."""
+    with open(f'/proc/{pid}/status', encoding='utf-8') as fh:
+        for line in fh:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024.0
+    return math.nan
+
+
+def cpu_seconds(pid):
+    """Return user + system CPU seconds of a process (Linux /proc)."""
+    with open(f'/proc/{pid}/stat', encoding='utf-8') as fh:
+        fields = fh.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def main(argv=None):
+    """Run the load benchmark; print the table; return 0 if nothing was lost or unsafe."""
+    p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    p.add_argument('--duration', type=float, default=600.0, help='total time (s)')
+    p.add_argument('--window', type=float, default=60.0, help='report window (s)')
+    p.add_argument('--warmup', type=float, default=5.0,
+                   help='load before the first window, not counted (start-up transients)')
+    p.add_argument('--rate', type=float, default=1000.0)
+    p.add_argument('--mock-rate', type=float, default=500.0)
+    p.add_argument('--strategy', default='discrete')
+    p.add_argument('--json', help='also write the figures to this JSON file')
+    args = p.parse_args(argv)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(1, 101)))
+    os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='bench-load-log-'))
+
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PoseStamped
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+    from std_srvs.srv import Trigger
+
+    from rrr_redundancy.config import config_file
+    from rrr_redundancy.mechanism import Mechanism
+    from rrr_redundancy.nodes.common import LATCHED_QOS
+    from rrr_redundancy.nodes.monitor import RECORD_QOS
+    from rrr_redundancy.nodes.processes import ProcessGroup
+    from rrr_redundancy.runtime.audit import audit_commands
+    from rrr_redundancy.runtime.gates import JOINT_NAMES
+    from rrr_redundancy.runtime.messages import joint_values, planar, status_values, to_ns
+    from rrr_redundancy.trajectories import load_trajectories
+
+    traj = load_trajectories(config_file('trajectories.yaml'), phi=0.0)['t_I']
+    v0 = traj.vertices[0]
+    group = ProcessGroup(log_dir=tempfile.mkdtemp(prefix='bench-load-'))
+    params = {'mock_driver': {'rate_hz': args.mock_rate,
+                              'initial_pose': [float(v0[0]), float(v0[1]), 0.0]},
+              'kinematics': {}, 'redundancy_manager': {'strategy': args.strategy},
+              'trajectory_planner': {'rate_hz': args.rate}}
+    rclpy.init()
+    node = None
+    windows, audit, refused, runs = [], [], None, 0
+    try:
+        for n in NODES[::-1]:
+            group.start(n, params[n])
+        node = rclpy.create_node('bench_load')
+        executor = EventsExecutor()
+        executor.add_node(node)
+        st = {'planner': None, 'diag': {}, 'poses': {}, 'acts': {}, 'cmds': []}
+
+        def on_pose(msg):
+            st['poses'][to_ns(msg.header.stamp)] = planar(msg.pose)
+
+        def on_act(msg):
+            stamp = to_ns(msg.header.stamp)
+            st['acts'].setdefault(stamp, time.time_ns())
+            v = joint_values(msg, JOINT_NAMES)
+            st['cmds'].append((stamp, *[v[n][0] if v else math.nan for n in JOINT_NAMES]))
+
+        def on_diag(msg):
+            for s in msg.status:
+                st['diag'][s.name] = status_values(s)
+        node.create_subscription(PoseStamped, '/ee_pose_setpoint', on_pose, RECORD_QOS)
+        node.create_subscription(JointState, '/actuator_setpoints', on_act, RECORD_QOS)
+        node.create_subscription(String, '/trajectory_planner/state',
+                                 lambda m: st.__setitem__('planner', m.data), LATCHED_QOS)
+        node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 50)
+        start = node.create_client(Trigger, '/trajectory_planner/start')
+
+        def spin_until(pred, timeout, what):
+            deadline = time.monotonic() + timeout
+            while not pred():
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f'{what}\n{group.tail()}')
+                executor.spin_once(timeout_sec=0.01)
+            group.check_alive()
+
+        spin_until(lambda: st['planner'] is not None and 'kinematics' in st['diag'] and
+                   start.service_is_ready() and len(st['acts']) > 100, 60.0,
+                   'the suite and its actuator setpoints')
+        pids = dict(zip(group.names, (pr.pid for pr in group.procs)))
+        mech = Mechanism.from_yaml(config_file('mechanism.yaml'))
+        t_warm = time.monotonic() + args.warmup
+        while time.monotonic() < t_warm:             # the same load, not counted
+            if st['planner'] in ('idle', 'done'):
+                fut = start.call_async(Trigger.Request())
+                spin_until(fut.done, 10.0, 'start')
+                spin_until(lambda: st['planner'] not in ('idle', 'done'), 10.0, 'running')
+            executor.spin_once(timeout_sec=0.01)
+        carry_poses, kept_cmds, kept_poses = {}, [], []
+        t_end = time.monotonic() + args.duration
+        t_window = time.monotonic()
+        cpu0 = {n: cpu_seconds(pid) for n, pid in pids.items()}
+        st['poses'].clear()
+        st['acts'].clear()
+        st['cmds'].clear()
+        while time.monotonic() < t_end:
+            if st['planner'] in ('idle', 'done'):
+                fut = start.call_async(Trigger.Request())
+                spin_until(fut.done, 10.0, 'start')
+                runs += 1
+                spin_until(lambda: st['planner'] not in ('idle', 'done'), 10.0, 'running')
+            executor.spin_once(timeout_sec=0.01)
+            now = time.monotonic()
+            if now - t_window < args.window and now < t_end:
+                continue
+            # close the window: poses older than 1 s must have their actuator setpoint
+            wall = now - t_window
+            cut = time.time_ns() - 1_000_000_000
+            poses = {**carry_poses, **st['poses']}
+            st['poses'] = {}
+            done_p = {s: v for s, v in poses.items() if s <= cut}
+            carry_poses = {s: v for s, v in poses.items() if s > cut}
+            acts = st['acts']
+            lat = np.array([(acts[s] - s) * 1e-6 for s in done_p if s in acts])
+            lost = sum(1 for s in done_p if s not in acts)
+            for s in list(acts):
+                if s <= cut:
+                    del acts[s]
+            # keep what the audit needs compactly; it runs after the load (it would stall
+            # this monitor for a second per window and inflate its latency figures)
+            cmds, st['cmds'] = st['cmds'], []
+            if cmds:
+                kept_cmds.append(np.array(cmds))
+            kept_poses.append(np.array([(s, *v) for s, v in done_p.items()]))
+            cpu1 = {n: cpu_seconds(pid) for n, pid in pids.items()}
+            windows.append({
+                't_s': round(args.duration - max(t_end - now, 0.0), 1),
+                'pose_setpoints': len(done_p), 'lost': lost,
+                'latency_ms_p50': float(np.percentile(lat, 50)) if lat.size else math.nan,
+                'latency_ms_p99': float(np.percentile(lat, 99)) if lat.size else math.nan,
+                'latency_ms_max': float(lat.max()) if lat.size else math.nan,
+                'rss_mb': {n: round(rss_mb(pid), 1) for n, pid in pids.items()},
+                'cpu_pct': {n: round(100.0 * (cpu1[n] - cpu0[n]) / wall, 1) for n in pids}})
+            cpu0, t_window = cpu1, now
+            print(f'window {len(windows)}: {windows[-1]}', file=sys.stderr, flush=True)
+        refused = st['diag'].get('kinematics', {}).get('refused')
+        cmds = np.concatenate(kept_cmds) if kept_cmds else np.zeros((0, 5))
+        cmds = cmds[np.argsort(cmds[:, 0], kind='stable')] if len(cmds) else cmds
+        pose_arr = np.concatenate(kept_poses + [np.array(
+            [(s, *v) for s, v in carry_poses.items()]).reshape(-1, 4)])
+        pose_by_stamp = {int(r[0]): tuple(r[1:]) for r in pose_arr}
+        t0 = time.monotonic()
+        audit = audit_commands([(int(c[0]), *c[1:]) for c in cmds], mech, 2e-3,
+                               [(-2 * math.pi, 2 * math.pi)] * 3, [20.0, 20.0, 20.0, 3.0],
+                               5e-3, 0.1, poses=pose_by_stamp, limit=10)
+        print(f'audit of {len(cmds)} actuator setpoints: {time.monotonic() - t0:.1f} s',
+              file=sys.stderr)
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        group.stop()
+        group.cleanup_shm()           # this process's own segments, unmapped by now
+
+    lost_total = sum(w['lost'] for w in windows)
+    first, last = windows[0], windows[-1]
+    growth = {n: round(last['rss_mb'][n] - first['rss_mb'][n], 1) for n in NODES}
+    print(f'## Load: {args.duration:g} s at {args.rate:g} Hz, {args.strategy}, t_I back to '
+          f'back ({runs} runs), one process per node ({os.cpu_count()} cores)\n')
+    print('| window end [s] | pose setpoints | lost | latency p50 / p99 / max [ms] | '
+          'RSS planner / manager / kinematics / mock [MB] | CPU [% of a core] |')
+    print('|---:|---:|---:|---|---|---|')
+    for w in windows:
+        print(f"| {w['t_s']:g} | {w['pose_setpoints']} | {w['lost']} | "
+              f"{w['latency_ms_p50']:.3f} / {w['latency_ms_p99']:.3f} / "
+              f"{w['latency_ms_max']:.3f} | "
+              f"{' / '.join(str(w['rss_mb'][n]) for n in NODES)} | "
+              f"{' / '.join(str(w['cpu_pct'][n]) for n in NODES)} |")
+    print(f'\nlost setpoints: {lost_total}; RSS growth first -> last window [MB]: {growth}; '
+          f'kinematics refusals: {refused}; audit of every actuator setpoint: '
+          f'{"clean" if not audit else audit[:5]}')
+    if args.json:
+        with open(args.json, 'w', encoding='utf-8') as fh:
+            json.dump({'windows': windows, 'lost': lost_total, 'rss_growth_mb': growth,
+                       'refused': refused, 'audit': audit, 'runs': runs}, fh, indent=1)
+    return 0 if lost_total == 0 and not audit else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,38 @@
+"""
+The load benchmark's CI version: 30 s at 1 kHz, every node its own process.
+
+Runs ``benchmarks/bench_load.py --duration 30`` (the full version runs 10 minutes, see
+docs/reliability.md) and checks: no pose setpoint without its actuator setpoint, nothing
+unsafe in the audit of every actuator setpoint, resident memory growth of each node at most
+5 MB from the first to the last window, and no latency drift (the last window's median
+latency at most twice the first one's plus 2 ms).
+"""
+
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_thirty_seconds_at_one_kilohertz(tmp_path):
+    if not os.environ.get('ROS_DOMAIN_ID'):
+        pytest.skip('ROS_DOMAIN_ID is not set: run the node tests with scripts/run-tests.sh')
+    out = tmp_path / 'load.json'
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    proc = subprocess.run([sys.executable, str(ROOT / 'benchmarks' / 'bench_load.py'),
+                           '--duration', '30', '--window', '10', '--json', str(out)],
+                          env=env, capture_output=True, text=True, timeout=180)
+    assert out.exists(), proc.stderr[-3000:]
+    res = json.loads(out.read_text(encoding='utf-8'))
+    report = proc.stdout + proc.stderr[-2000:]
+    assert res['audit'] == [], report
+    assert res['lost'] == 0, report
+    assert all(v <= 5.0 for v in res['rss_growth_mb'].values()), report
+    first, last = res['windows'][0], res['windows'][-1]
+    assert last['latency_ms_p50'] <= 2.0 * first['latency_ms_p50'] + 2.0, report
+    assert proc.returncode == 0, report
