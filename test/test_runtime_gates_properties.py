@@ -107,3 +107,37 @@ def test_step_gate_never_lets_a_step_through(seq):
     for (s0, q0), (s1, q1) in zip(accepted, accepted[1:]):
         assert s1 >= s0
         assert np.all(np.abs(q1 - q0) <= v * ((s1 - s0) * 1e-9 + 1e-3) + 1e-12)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.tuples(inputs(), st.booleans(), st.integers(-2, 2), st.booleans()),
+                min_size=1, max_size=60))
+def test_the_kinematics_path_publishes_only_what_the_audit_passes(seq):
+    """Pairing + gate as the kinematics node runs them: the published stream passes the audit."""
+    from rrr_redundancy.runtime.audit import audit_commands
+    from rrr_redundancy.runtime.pairing import SetpointPairing
+    gate = IkGate(MECH, 2e-3, LIMITS, V_MAX, SLACK, max_dt=0.1)
+    pairing = SetpointPairing(max_wait_ns=3_000_000)
+    pose, delta, stamp = np.array(CENTRE), 0.0, 10_000_000_000
+    published, poses = [], {}
+
+    def solve(pairs):
+        for pr in pairs:
+            res = gate.solve(pr.pose, pr.delta, pr.stamp_ns)
+            if res.ok:
+                published.append((pr.stamp_ns, *res.theta, pr.delta))
+                poses[pr.stamp_ns] = tuple(pr.pose)
+
+    pairing.on_delta(0.0, 0.0, stamp)
+    for (mode, p, d, step), send_delta, offset, moving in seq:
+        stamp += step
+        cand = np.array(p, dtype=float) if mode == 'abs' else pose + p
+        if not pairing.is_stale(stamp):
+            solve(pairing.on_pose(tuple(float(v) for v in cand), stamp))
+            pose = cand if np.all(np.isfinite(cand)) else pose
+        if send_delta:
+            dd = float(d) if mode == 'abs' else delta + d
+            solve(pairing.on_delta(dd, 1.0 if moving else 0.0, stamp + offset * 1_000_000))
+            delta = dd if math.isfinite(dd) else delta
+    assert [c[0] for c in published] == sorted({c[0] for c in published})
+    assert audit_commands(published, MECH, 2e-3, LIMITS, V_MAX, SLACK, 0.1, poses=poses) == []

@@ -124,3 +124,17 @@ def test_every_pose_goes_out_once_in_stamp_order(events):
     assert set(stamps) <= set(sent)
     assert set(sent) - set(stamps) == {stamp for _, stamp in p.pending}
     assert all(x.pose == pose(x.stamp_ns // MS) for x in out)
+
+
+def test_a_manager_late_from_the_start_delays_delta_without_a_jump():
+    """Deltas 3 ticks late from the start of a move: never waited for; delta delayed, smooth."""
+    p = SetpointPairing(max_wait_ns=20 * MS)
+    p.on_delta(0.0, 0.0, 0)
+    out = []
+    for k in range(1, 40):
+        out += p.on_pose(pose(k), k * MS)
+        if k > 3:
+            out += p.on_delta(1e-3 * (k - 3), 1.0, (k - 3) * MS)
+    assert [x.stamp_ns for x in out] == [k * MS for k in range(1, 40)]
+    steps = [b.delta - a.delta for a, b in zip(out, out[1:])]
+    assert max(steps) <= 1e-3 + 1e-12 and min(steps) >= 0.0

@@ -73,7 +73,8 @@ class Kinematics(ParamNode):
             'waits up to this long (s) for the delta of its stamp, then goes with the latest',
             0.0, 1.0,
             read_only=True) * 1e9)))
-        self.last_error_ns = self.last_log_ns = 0
+        self.last_error_ns = self.last_log_ns = self.last_refusal_ns = 0
+        self.log_refused = 0
         self.published = 0
         self.refused = 0
         self.last_refusal = ''
@@ -148,12 +149,15 @@ class Kinematics(ParamNode):
         """Count and report a refusal: a log line and ERROR on /diagnostics (throttled)."""
         self.refused += 1
         now = self.now_ns()
-        new = reason != self.last_refusal
-        if new or now - self.last_log_ns > 1_000_000_000:      # a repeated reason: 1 Hz
+        self.last_refusal, self.last_refusal_ns = reason, now
+        # throttled whatever the text (values differ every time): a refusal storm must not
+        # slow this node down further
+        if now - self.last_log_ns >= 200_000_000:
+            n, self.log_refused = self.refused - self.log_refused, self.refused
             self.last_log_ns = now
-            self.get_logger().error(f'setpoint refused: {reason}')
-        self.last_refusal = reason
-        if new or now - self.last_error_ns > 100_000_000:      # a repeated reason: 10 Hz
+            self.get_logger().error(f'setpoint refused: {reason}' +
+                                    (f' ({n} refusals since the last line)' if n > 1 else ''))
+        if now - self.last_error_ns >= 100_000_000:
             self.last_error_ns = now
             self.publish_diagnostics(reason)
 
@@ -192,7 +196,8 @@ class Kinematics(ParamNode):
         now = self.now_ns()
         why = error or self.holding(now) or (
             f'no /ee_pose_setpoint for {self.pose_dog.age(now):.3f} s: the last setpoint is '
-            f'kept' if self.published and self.pose_dog.expired(now) else '')
+            f'kept' if self.published and self.pose_dog.expired(now) else '') or (
+            self.last_refusal if now - self.last_refusal_ns < 1_100_000_000 else '')
         if why:
             level, message = DiagnosticStatus.ERROR[0], why
         elif self.last_refusal:

@@ -7,7 +7,8 @@ strategies in motion, reconfigurations) or only now and then as a keep-alive. Th
 node publishes **exactly one actuator setpoint per pose setpoint, with its stamp**, in stamp
 order:
 
-* while the manager streams (it answered the two previous ticks) a moving delta (the latest
+* while the manager streams (it answered two ticks in a row on time; it stays streaming while
+  it answers up to ``max_wait_ns`` late) a moving delta (the latest
   delta setpoint has a non-zero velocity), a pose setpoint waits for the delta setpoint of
   its stamp and goes out with it (delta at rest: the pairing does not matter, it goes at
   once); if that delta has not come when a
@@ -18,7 +19,10 @@ order:
 
 So a pose and the delta computed for it are never split over two setpoints while delta
 moves, no stamp is published twice, and a delta setpoint alone (no pose setpoint, e.g. the
-planner is gone) publishes nothing.
+planner is gone) publishes nothing. Waiting starts only with a manager on time, so entering
+it never makes the published delta jump ahead by the manager's lag; a manager that is late
+from the start of a move delays delta instead (each pose still goes with a delta of the
+stream, in order).
 """
 
 from __future__ import annotations
@@ -54,12 +58,13 @@ class SetpointPairing:
         self.pending: Deque[Tuple[Tuple[float, float, float], int]] = collections.deque()
         self.early: Dict[int, Tuple[float, float]] = {}
         self.pose_stamps: List[int] = []                   # the last two pose stamps
+        self.recent: Deque[int] = collections.deque()      # pose stamps within max_wait
         self.answered = 0        # consecutive pose stamps the manager answered
         self.last_stamp: Optional[int] = None
 
     @property
     def streaming(self) -> bool:
-        """Return True when the manager answered the two previous ticks."""
+        """Return True when the manager answered two ticks in a row on time (then also late)."""
         return self.answered >= 2
 
     @property
@@ -92,6 +97,9 @@ class SetpointPairing:
         if self.is_stale(stamp_ns):
             return out                         # refused by the caller (is_stale)
         self.pose_stamps = (self.pose_stamps + [stamp_ns])[-2:]
+        self.recent.append(stamp_ns)
+        while self.recent and stamp_ns - self.recent[0] > self.max_wait_ns:
+            self.recent.popleft()
         older = sorted(s for s in self.early if s < stamp_ns)
         for s in older:                        # deltas for poses that never came: the
             self.delta = self.early.pop(s)     # newest is the latest delta
@@ -120,5 +128,8 @@ class SetpointPairing:
                 self.early[stamp_ns] = (delta, velocity)
             return []
         self.delta = (delta, velocity)         # for a pose already sent: the next one's
-        self.answered = self.answered + 1 if stamp_ns == self.pose_stamps[-1] else 0
+        if stamp_ns == self.pose_stamps[-1]:
+            self.answered += 1                 # on time: the manager streams
+        elif not (self.streaming and stamp_ns in self.recent):
+            self.answered = 0                  # late, and not streaming yet: do not start
         return []
