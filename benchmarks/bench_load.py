@@ -2,7 +2,7 @@
 Load benchmark of the node suite: trajectories back to back at 1 kHz for a long time.
 
 The four nodes run as separate processes (planner at ``--rate`` Hz, default 1000; mock
-driver at 500 Hz); t_I runs again and again with ``--strategy`` (default discrete) for
+driver at 250 Hz); t_I runs again and again with ``--strategy`` (default discrete) for
 ``--duration`` seconds (default 600) after ``--warmup`` seconds (default 5) of the same
 load that are not counted. A lean monitor in this process (EventsExecutor)
 records the stamps of /ee_pose_setpoint and /actuator_setpoints and every actuator setpoint.
@@ -55,7 +55,7 @@ def main(argv=None):
     p.add_argument('--warmup', type=float, default=5.0,
                    help='load before the first window, not counted (start-up transients)')
     p.add_argument('--rate', type=float, default=1000.0)
-    p.add_argument('--mock-rate', type=float, default=500.0)
+    p.add_argument('--mock-rate', type=float, default=250.0)
     p.add_argument('--strategy', default='discrete')
     p.add_argument('--json', help='also write the figures to this JSON file')
     args = p.parse_args(argv)
@@ -145,11 +145,16 @@ def main(argv=None):
         st['poses'].clear()
         st['acts'].clear()
         st['cmds'].clear()
+        last_start = time.monotonic()
         while time.monotonic() < t_end:
+            if time.monotonic() - last_start > 30.0:
+                raise RuntimeError(f'no run completed for 30 s: planner {st["planner"]!r}\n'
+                                   f'{group.tail()}')
             if st['planner'] in ('idle', 'done'):
                 fut = start.call_async(Trigger.Request())
                 spin_until(fut.done, 10.0, 'start')
                 runs += 1
+                last_start = time.monotonic()
                 spin_until(lambda: st['planner'] not in ('idle', 'done'), 10.0, 'running')
             executor.spin_once(timeout_sec=0.01)
             now = time.monotonic()

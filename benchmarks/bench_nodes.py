@@ -2,7 +2,7 @@
 Benchmark of the node suite at a 1 kHz setpoint rate, one OS process per node.
 
 For each strategy: t_I over a whole trajectory (1.5 s motion), planner at ``--rate`` Hz
-(default 1000), mock driver at ``--mock-rate`` (default 500; it only simulates and publishes
+(default 1000), mock driver at ``--mock-rate`` (default 250; it only simulates and publishes
 the measurements, commands are taken on arrival). Measures
 
 * setpoints lost between the planner and the mock driver: the pose setpoints the planner
@@ -40,7 +40,7 @@ def main(argv=None):
     """Run the benchmark and print the table."""
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     p.add_argument('--rate', type=float, default=1000.0)
-    p.add_argument('--mock-rate', type=float, default=500.0)
+    p.add_argument('--mock-rate', type=float, default=250.0)
     p.add_argument('--duration', type=float, default=1.5)
     p.add_argument('--strategies', nargs='+', default=['discrete', 'continuous'])
     p.add_argument('--no-monitor', action='store_true',

@@ -11,6 +11,7 @@ trajectory_planner:
     vertex_handshake: true         # wait at each vertex until the manager grants it
     hold_ramp_time: 0.2            # s, hold/resume ramp of the motion clock
     path_dt: 0.01                  # s, sampling of /planned_path
+    manager_timeout: 0.5           # s, hold when the manager's heartbeat stops
 redundancy_manager:
   ros__parameters:
     strategy: discrete
@@ -23,6 +24,8 @@ redundancy_manager:
     settle_velocity_tolerance: 0.005
     settle_count: 3
     settle_timeout: 5.0            # s, then fault
+    state_timeout: 0.3             # s, fault (and hold) when /joint_states is silent in a run
+    clock_timeout: 0.5             # s, fault when the planner clock is silent in a run
 kinematics:
   ros__parameters:
     det_hard: 0.002                # refuse setpoints with |det A| below this
@@ -30,9 +33,14 @@ kinematics:
     theta_max: [6.283185307179586, 6.283185307179586, 6.283185307179586]
     v_max: [20.0, 20.0, 20.0, 3.0] # rad/s x3, m/s
     step_slack: 0.005              # s
+    max_step_dt: 0.1               # s, cap of the stamp difference in the step check
+    max_stamp_age: 0.5             # s, refuse older (or future) pose setpoints
+    state_timeout: 1.0             # s, hold when /joint_states is silent
+    delta_timeout: 1.2             # s, hold when /delta_setpoint is silent
+    delta_wait: 0.05               # s, a pose waits this long for its moving delta
 mock_driver:
   ros__parameters:
-    rate_hz: 500.0
+    rate_hz: 250.0                 # simulation and /joint_states rate
     start_at_first_command: true     # the robot stands where the first command puts it
     initial_pose: [0.6, 0.34641016151377546, 0.0]   # used when start_at_first_command is false
     initial_delta: 0.0

@@ -10,6 +10,7 @@ trajectory_planner:
     rate_hz: 500.0
     vertex_handshake: true
     hold_ramp_time: 0.2
+    manager_timeout: 0.5           # s, hold when the manager's heartbeat stops
 redundancy_manager:
   ros__parameters:
     strategy: discrete
@@ -19,11 +20,17 @@ redundancy_manager:
     settle_velocity_tolerance: 0.005
     settle_count: 5
     settle_timeout: 5.0
+    state_timeout: 0.3             # s, fault (and hold) when /joint_states is silent in a run
+    clock_timeout: 0.5
 kinematics:
   ros__parameters:
     det_hard: 0.002
     v_max: [20.0, 20.0, 20.0, 3.0]
     step_slack: 0.005
+    max_step_dt: 0.1
+    max_stamp_age: 0.5
+    state_timeout: 1.0             # the backstop; the hardware interface trips at 0.1 s
+    delta_timeout: 1.2
 hardware_interface:
   ros__parameters:
     controller: forward_position_controller

@@ -38,7 +38,7 @@ class MockDriver(ParamNode):
         super().__init__('mock_driver', **kwargs)
         path = self.param('mechanism_file', '', 'mechanism YAML ("" = installed default)',
                           read_only=True) or config_file('mechanism.yaml')
-        rate = self.param('rate_hz', 500.0, 'simulation and /joint_states rate (Hz)',
+        rate = self.param('rate_hz', 250.0, 'simulation and /joint_states rate (Hz)',
                           1.0, 5000.0, read_only=True)
         self.start_at_first = self.param(
             'start_at_first_command', True, 'put the actuators at the first command received '

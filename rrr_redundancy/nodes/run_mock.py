@@ -51,7 +51,7 @@ def parse(argv=None):
     p.add_argument('--strategy', default='discrete', help='redundancy strategy')
     p.add_argument('--duration', type=float, default=1.5, help='motion time (s)')
     p.add_argument('--rate', type=float, default=500.0, help='setpoint rate (Hz)')
-    p.add_argument('--mock-rate', type=float, default=500.0, help='mock driver rate (Hz)')
+    p.add_argument('--mock-rate', type=float, default=250.0, help='mock driver rate (Hz)')
     p.add_argument('--in-process', action='store_true',
                    help='run all nodes in this process (one executor)')
     p.add_argument('--timeout', type=float, default=60.0, help='give up after (s)')

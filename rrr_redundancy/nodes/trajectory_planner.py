@@ -180,6 +180,9 @@ class TrajectoryPlanner(ParamNode):
 
         Edge-triggered: once per episode, so that an explicit resume (the manager's reset,
         or an operator's ~/hold false) is not overridden while the fault state still shows.
+        A hold for a silent manager is resumed when its heartbeat comes back executing the
+        run (moving, reconfiguring, settling); a restarted manager shows idle, then a fault
+        (it started during a run), and is never resumed this way.
         """
         core = self.core
         now = self.now_ns()
@@ -189,6 +192,14 @@ class TrajectoryPlanner(ParamNode):
         elif self.manager_state.startswith('fault'):
             why = f'the redundancy manager is in {self.manager_state.split(" |")[0]}'
         if not why:
+            running = self.manager_state.split(' ')[0] in ('moving', 'reconfiguring',
+                                                           'settling')
+            if self.manager_hold.startswith('no /redundancy_manager/state') and core.held \
+                    and running:
+                ok, text = core.hold(False)      # it was only late, not in fault: go on
+                self.get_logger().warning(f'the redundancy manager is back ('
+                                          f'{self.manager_state.split(" strategy=")[0]}): '
+                                          f'resume ({text})')
             self.manager_hold = ''
             return
         if not core.handshake or core.phase in (IDLE, DONE) or core.held or self.manager_hold:
