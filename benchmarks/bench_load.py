@@ -191,6 +191,7 @@ def main(argv=None):
             cpu0, t_window = cpu1, now
             print(f'window {len(windows)}: {windows[-1]}', file=sys.stderr, flush=True)
         refused = st['diag'].get('kinematics', {}).get('refused')
+        refused = int(float(refused)) if refused not in (None, '') else None
         cmds = np.concatenate(kept_cmds) if kept_cmds else np.zeros((0, 5))
         cmds = cmds[np.argsort(cmds[:, 0], kind='stable')] if len(cmds) else cmds
         pose_arr = np.concatenate(kept_poses + [np.array(
