@@ -132,37 +132,28 @@ def executor_kind() -> str:
 
 
 def spin_nodes(nodes, args=None):
-    """Spin nodes until SIGINT/SIGTERM in the executor of :func:`executor_kind`."""
-    if executor_kind() == 'events':
-        return spin_events(nodes)
-    executor = SingleThreadedExecutor()
-    for n in nodes:
-        executor.add_node(n)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        for n in nodes:
-            n.destroy_node()
-        rclpy.try_shutdown()
+    """
+    Spin nodes until SIGINT/SIGTERM in the executor of :func:`executor_kind`.
 
-
-def spin_events(nodes):
-    """Spin in the EventsExecutor until SIGINT/SIGTERM (own handlers, checked every 0.1 s)."""
+    The EventsExecutor does not wake on rclpy's signal handling: with it, our own handlers
+    set a flag that the spin loop checks every 0.1 s.
+    """
+    events = executor_kind() == 'events'
     stop = []
-
-    def on_signal(signum, frame):
-        stop.append(signum)
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
-    executor = EventsExecutor()
+    if events:
+        def on_signal(signum, frame):
+            stop.append(signum)
+        signal.signal(signal.SIGINT, on_signal)
+        signal.signal(signal.SIGTERM, on_signal)
+    executor = EventsExecutor() if events else SingleThreadedExecutor()
     for n in nodes:
         executor.add_node(n)
     try:
-        while not stop and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+        if events:
+            while not stop and rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
+        else:
+            executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -179,7 +170,7 @@ def run(node_factory, args=None):
     except ValueError as exc:
         print(f'{os.path.basename(sys.argv[0])}: {exc}', file=sys.stderr)
         return 2
-    # the EventsExecutor does not wake on rclpy's signal handling: spin_events has its own
+    # the EventsExecutor does not wake on rclpy's signal handling: spin_nodes has its own
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO if events
                else SignalHandlerOptions.ALL)
     nodes = []

@@ -196,7 +196,7 @@ class TrajectoryPlanner(ParamNode):
                                                            'settling')
             if self.manager_hold.startswith('no /redundancy_manager/state') and core.held \
                     and running:
-                ok, text = core.hold(False)      # it was only late, not in fault: go on
+                _, text = core.hold(False)       # it was only late, not in fault: go on
                 self.get_logger().warning(f'the redundancy manager is back ('
                                           f'{self.manager_state.split(" strategy=")[0]}): '
                                           f'resume ({text})')
@@ -204,12 +204,10 @@ class TrajectoryPlanner(ParamNode):
             return
         if not core.handshake or core.phase in (IDLE, DONE) or core.held or self.manager_hold:
             return
-        if why:
-            ok, text = core.hold(True)
-            self.manager_hold = why
-            self.get_logger().error(f'{why}: hold ({text})')
-            self.publish_status(DiagnosticStatus.ERROR[0], f'{why}: held', {
-                'state': core.state})
+        _, text = core.hold(True)
+        self.manager_hold = why
+        self.get_logger().error(f'{why}: hold ({text})')
+        self.publish_status(DiagnosticStatus.ERROR[0], f'{why}: held', {'state': core.state})
 
     def on_start(self, request, response):
         """Start the loaded trajectory."""

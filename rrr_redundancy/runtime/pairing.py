@@ -60,7 +60,6 @@ class SetpointPairing:
         self.pose_stamps: List[int] = []                   # the last two pose stamps
         self.recent: Deque[int] = collections.deque()      # pose stamps within max_wait
         self.answered = 0        # consecutive pose stamps the manager answered
-        self.last_stamp: Optional[int] = None
 
     @property
     def streaming(self) -> bool:
@@ -80,7 +79,6 @@ class SetpointPairing:
     def _pair(self, pose, stamp, delta) -> List[Pair]:
         if delta is None:
             return []                          # no delta yet: nothing can be solved
-        self.last_stamp = stamp
         return [Pair(pose, delta[0], delta[1], stamp)]
 
     def _release(self, until_stamp: Optional[int] = None) -> List[Pair]:
