@@ -21,30 +21,14 @@ import argparse
 import json
 import math
 import os
-import random
 import sys
 import tempfile
 import time
 
 import numpy as np
+from rrr_redundancy.nodes.processes import cpu_seconds, local_ros_environment, ProcessGroup, rss_mb
 
 NODES = ('trajectory_planner', 'redundancy_manager', 'kinematics', 'mock_driver')
-
-
-def rss_mb(pid):
-    """Return the resident set size of a process in MB (Linux /proc)."""
-    with open(f'/proc/{pid}/status', encoding='utf-8') as fh:
-        for line in fh:
-            if line.startswith('VmRSS:'):
-                return int(line.split()[1]) / 1024.0
-    return math.nan
-
-
-def cpu_seconds(pid):
-    """Return user + system CPU seconds of a process (Linux /proc)."""
-    with open(f'/proc/{pid}/stat', encoding='utf-8') as fh:
-        fields = fh.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def main(argv=None):
@@ -59,9 +43,7 @@ def main(argv=None):
     p.add_argument('--strategy', default='discrete')
     p.add_argument('--json', help='also write the figures to this JSON file')
     args = p.parse_args(argv)
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(1, 101)))
-    os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='bench-load-log-'))
+    local_ros_environment('bench-load-log-')
 
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PoseStamped
@@ -75,7 +57,6 @@ def main(argv=None):
     from rrr_redundancy.mechanism import Mechanism
     from rrr_redundancy.nodes.common import LATCHED_QOS
     from rrr_redundancy.nodes.monitor import RECORD_QOS
-    from rrr_redundancy.nodes.processes import ProcessGroup
     from rrr_redundancy.runtime.audit import audit_commands
     from rrr_redundancy.runtime.gates import JOINT_NAMES
     from rrr_redundancy.runtime.messages import joint_values, planar, status_values, to_ns

@@ -21,19 +21,12 @@ ROS_DOMAIN_ID unless given).
 
 import argparse
 import os
-import random
 import sys
 import tempfile
 import time
 
 import numpy as np
-
-
-def cpu_seconds(pid):
-    """Return user + system CPU seconds of a process (Linux /proc)."""
-    with open(f'/proc/{pid}/stat', encoding='utf-8') as fh:
-        fields = fh.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+from rrr_redundancy.nodes.processes import cpu_seconds, local_ros_environment, ProcessGroup
 
 
 def main(argv=None):
@@ -47,9 +40,7 @@ def main(argv=None):
                    help='no monitor subscriptions to the 1 kHz streams (one consumer less on '
                         'the two cores): latency from the mock driver only, no loss count')
     args = p.parse_args(argv)
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(1, 101)))
-    os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='bench-nodes-log-'))
+    local_ros_environment('bench-nodes-log-')
 
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PoseStamped
@@ -64,7 +55,6 @@ def main(argv=None):
     from rrr_redundancy.config import config_file
     from rrr_redundancy.nodes.common import LATCHED_QOS
     from rrr_redundancy.nodes.monitor import RECORD_QOS
-    from rrr_redundancy.nodes.processes import ProcessGroup
     from rrr_redundancy.runtime.messages import status_values, to_ns
     from rrr_redundancy.trajectories import load_trajectories
 

@@ -9,11 +9,14 @@ no live process still maps.
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
+import random
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from typing import Dict, List, Optional
 
@@ -56,6 +59,37 @@ def _mapped_segments():
         except OSError:
             continue
     return used
+
+
+def local_ros_environment(log_prefix: str, domain_id: Optional[int] = None):
+    """
+    Set the environment of a local ROS session unless already set (os.environ).
+
+    LOCALHOST discovery, ``domain_id`` (or a random domain 1..101 when ROS_DOMAIN_ID is
+    unset), and a fresh ROS_LOG_DIR named after ``log_prefix``.
+    """
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    if domain_id is not None:
+        os.environ['ROS_DOMAIN_ID'] = str(domain_id)
+    os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(1, 101)))
+    if 'ROS_LOG_DIR' not in os.environ:
+        os.environ['ROS_LOG_DIR'] = tempfile.mkdtemp(prefix=log_prefix)
+
+
+def cpu_seconds(pid: int) -> float:
+    """Return user + system CPU seconds of a process (Linux /proc)."""
+    with open(f'/proc/{pid}/stat', encoding='utf-8') as fh:
+        fields = fh.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def rss_mb(pid: int) -> float:
+    """Return the resident set size of a process in MB (Linux /proc; NaN if not found)."""
+    with open(f'/proc/{pid}/status', encoding='utf-8') as fh:
+        for line in fh:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024.0
+    return math.nan
 
 
 def ros_args(params: Optional[Dict[str, object]] = None, params_file: Optional[str] = None):

@@ -16,12 +16,10 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
-import random
 import sys
 import tempfile
 
-from .processes import ProcessGroup
+from .processes import local_ros_environment, ProcessGroup
 from ..config import config_file
 
 MARGIN = 1.1
@@ -80,13 +78,7 @@ def run_job(args, out=sys.stdout):
     except (ValueError, OSError) as exc:
         print(f'rrr-mock-run: {exc}', file=sys.stderr)
         return 2, None
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    if args.domain_id is not None:
-        os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
-    elif 'ROS_DOMAIN_ID' not in os.environ:
-        os.environ['ROS_DOMAIN_ID'] = str(random.randint(1, 101))
-    if 'ROS_LOG_DIR' not in os.environ:
-        os.environ['ROS_LOG_DIR'] = tempfile.mkdtemp(prefix='rrr-mock-run-log-')
+    local_ros_environment('rrr-mock-run-log-', args.domain_id)
     import rclpy
 
     from .monitor import Monitor, Session
