@@ -43,6 +43,30 @@ def process_group(tmp_path_factory):
         group.stop()
 
 
+def mock_params(traj, rate_hz=250.0):
+    """Return the mock driver's parameters: at the first vertex of ``traj``, ``rate_hz``."""
+    v0 = traj.vertices[0]
+    return {'initial_pose': [float(v0[0]), float(v0[1]), 0.0], 'rate_hz': rate_hz}
+
+
+def start_suite(group, duration, rate_hz, manager=None, mock_rate_hz=250.0):
+    """
+    Start the four nodes on t_I as processes of ``group``; return the trajectory.
+
+    The mock driver starts at t_I's first vertex; ``manager`` adds parameters of the
+    redundancy manager (strategy discrete by default).
+    """
+    from rrr_redundancy.config import config_file
+    from rrr_redundancy.trajectories import load_trajectories
+    traj = load_trajectories(config_file('trajectories.yaml'), phi=0.0,
+                             duration=duration)['t_I']
+    group.start('mock_driver', mock_params(traj, mock_rate_hz))
+    group.start('kinematics')
+    group.start('redundancy_manager', {'strategy': 'discrete', **(manager or {})})
+    group.start('trajectory_planner', {'duration': duration, 'rate_hz': rate_hz})
+    return traj
+
+
 def make_session(ctx, group, name='test_monitor', **monitor_options):
     """Return a Session with a Monitor on ``ctx`` that checks the group's processes."""
     from rclpy.experimental import EventsExecutor

@@ -10,7 +10,7 @@ import math
 import subprocess
 import sys
 
-from conftest import close_session, make_session
+from conftest import close_session, make_session, start_suite
 import pytest
 
 DURATION = 0.6
@@ -30,18 +30,9 @@ BAD_TRAJECTORIES = {
 @pytest.fixture(scope='module')
 def suite(ros_context, process_group):
     """Start the four nodes; yield the session (recording commands all along)."""
-    from rrr_redundancy.config import config_file
-    from rrr_redundancy.trajectories import load_trajectories
-    traj = load_trajectories(config_file('trajectories.yaml'), phi=0.0,
-                             duration=DURATION)['t_I']
-    v0 = traj.vertices[0]
-    g = process_group
-    g.start('mock_driver', {'initial_pose': [float(v0[0]), float(v0[1]), 0.0],
-                            'rate_hz': 250.0})
-    g.start('kinematics')
-    g.start('redundancy_manager', {'strategy': 'discrete'})
-    g.start('trajectory_planner', {'duration': DURATION, 'rate_hz': RATE_HZ})
-    session = make_session(ros_context, g, name='bad_config_monitor', record_commands=True)
+    start_suite(process_group, DURATION, RATE_HZ)
+    session = make_session(ros_context, process_group, name='bad_config_monitor',
+                           record_commands=True)
     try:
         session.wait_ready(timeout=30.0)
         yield session

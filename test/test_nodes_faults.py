@@ -11,7 +11,7 @@ and checks that nothing moves while the suite is in fault, until the explicit re
 
 import math
 
-from conftest import close_session, make_session
+from conftest import close_session, make_session, mock_params, start_suite
 import numpy as np
 import pytest
 
@@ -19,19 +19,15 @@ DURATION = 1.5
 RATE_HZ = 200.0
 MOCK_RATE_HZ = 250.0
 V_MAX = [20.0, 20.0, 20.0, 3.0]
-PARAMS = {}
-
-
-def _traj():
-    from rrr_redundancy.config import config_file
-    from rrr_redundancy.trajectories import load_trajectories
-    return load_trajectories(config_file('trajectories.yaml'), phi=0.0,
-                             duration=DURATION)['t_I']
+MANAGER = {'settle_timeout': 1.0}
 
 
 def _mock_params():
-    v0 = _traj().vertices[0]
-    return {'initial_pose': [float(v0[0]), float(v0[1]), 0.0], 'rate_hz': MOCK_RATE_HZ}
+    from rrr_redundancy.config import config_file
+    from rrr_redundancy.trajectories import load_trajectories
+    traj = load_trajectories(config_file('trajectories.yaml'), phi=0.0,
+                             duration=DURATION)['t_I']
+    return mock_params(traj, MOCK_RATE_HZ)
 
 
 @pytest.fixture
@@ -41,10 +37,7 @@ def suite(ros_context, tmp_path):
     group = ProcessGroup(log_dir=str(tmp_path / 'logs'))
     session = None
     try:
-        group.start('mock_driver', _mock_params())
-        group.start('kinematics')
-        group.start('redundancy_manager', {'strategy': 'discrete', 'settle_timeout': 1.0})
-        group.start('trajectory_planner', {'duration': DURATION, 'rate_hz': RATE_HZ})
+        start_suite(group, DURATION, RATE_HZ, MANAGER, MOCK_RATE_HZ)
         session = make_session(ros_context, group, name='fault_monitor',
                                record_commands=True)
         session.wait_ready(timeout=30.0)
@@ -208,7 +201,7 @@ def test_manager_restarted_mid_run(suite):
     session.spin_until(lambda: 'no /redundancy_manager/state' in session.diagnostics(
         'trajectory_planner').get('_message', ''), 3.0, 'the planner to hold without it')
     session.spin_until(lambda: session.mon.planner_state in stopped, 3.0, 'the planner held')
-    group.start('redundancy_manager', {'strategy': 'discrete', 'settle_timeout': 1.0})
+    group.start('redundancy_manager', {'strategy': 'discrete', **MANAGER})
     session.spin_until(lambda: 'started during a run' in _manager(session), 20.0,
                        'the new manager to refuse to take over silently')
     t0 = _now(session)

@@ -8,7 +8,7 @@ turn (switched through /redundancy_manager/set_parameters from this process), on
 
 import math
 
-from conftest import close_session, make_session
+from conftest import close_session, make_session, start_suite
 import numpy as np
 import pytest
 
@@ -22,18 +22,8 @@ MARGIN = 1.1     # measured error <= bound * MARGIN (quantization gives <= 0.5 t
 @pytest.fixture(scope='module')
 def suite(ros_context, process_group):
     """Start the four nodes and yield a Session driving them."""
-    from rrr_redundancy.config import config_file
-    from rrr_redundancy.trajectories import load_trajectories
-    traj = load_trajectories(config_file('trajectories.yaml'), phi=0.0,
-                             duration=DURATION)['t_I']
-    v0 = traj.vertices[0]
-    g = process_group
-    g.start('mock_driver', {'initial_pose': [float(v0[0]), float(v0[1]), 0.0],
-                            'rate_hz': 250.0})
-    g.start('kinematics')
-    g.start('redundancy_manager', {'strategy': 'discrete'})
-    g.start('trajectory_planner', {'duration': DURATION, 'rate_hz': RATE_HZ})
-    session = make_session(ros_context, g)
+    traj = start_suite(process_group, DURATION, RATE_HZ)
+    session = make_session(ros_context, process_group)
     try:
         session.wait_ready(timeout=30.0)
         yield session, traj
