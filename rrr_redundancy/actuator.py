@@ -15,6 +15,8 @@ from typing import Tuple
 
 import numpy as np
 
+from .config import interval
+
 __all__ = ['DeltaActuator', 'RestToRestMove']
 
 
@@ -91,15 +93,7 @@ class DeltaActuator:
     error: float = 40e-6
 
     def __post_init__(self):
-        try:
-            lo, hi = (float(v) for v in self.stroke)
-        except (TypeError, ValueError):
-            raise ValueError(f'actuator.stroke must be (min, max) in m, got '
-                             f'{self.stroke!r}') from None
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise ValueError(f'actuator.stroke must be a finite interval (min < max) in m, got '
-                             f'{self.stroke!r}')
-        object.__setattr__(self, 'stroke', (lo, hi))
+        object.__setattr__(self, 'stroke', interval('actuator.stroke', self.stroke, 'm'))
         for name in ('v_max', 'a_max'):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import pathlib
 import sys
@@ -40,6 +41,18 @@ def read_yaml(path):
             return yaml.safe_load(fh)
         except yaml.YAMLError as exc:
             raise ValueError(f'{path}: not valid YAML: {exc}') from None
+
+
+def interval(where: str, value, unit: str):
+    """Return ``value`` as floats (lo, hi) with lo < hi, both finite, else ValueError."""
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f'{where} must be (min, max) in {unit}, got {value!r}') from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise ValueError(f'{where} must be a finite interval (min < max) in {unit}, got '
+                         f'{value!r}')
+    return lo, hi
 
 
 def check_keys(where: str, entry, allowed, required=()):

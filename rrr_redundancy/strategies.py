@@ -50,6 +50,7 @@ from typing import Dict, List, NamedTuple, Optional, Tuple
 import numpy as np
 
 from .actuator import DeltaActuator, RestToRestMove
+from .config import interval
 from .optimize import minimize_bracketed
 from .trajectories import Trajectory
 
@@ -126,13 +127,7 @@ class StrategyOptions:
         if not number(self.initial_delta):
             raise ValueError(f'options.initial_delta must be a finite number (m), got '
                              f'{self.initial_delta!r}')
-        try:
-            lo, hi = (float(v) for v in self.phi_bounds)
-        except (TypeError, ValueError):
-            raise ValueError(f'options.phi_bounds must be (min, max) in rad, got '
-                             f'{self.phi_bounds!r}') from None
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise ValueError(f'options.phi_bounds must be an interval, got {self.phi_bounds!r}')
+        interval('options.phi_bounds', self.phi_bounds, 'rad')
         for name in ('dt', 'lattice_dt', 'phi_v_max', 'phi_a_max', 'xatol'):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f'options.{name} must be positive, got {getattr(self, name)!r}')
