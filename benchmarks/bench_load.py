@@ -70,7 +70,7 @@ def main(argv=None):
               'kinematics': {}, 'redundancy_manager': {'strategy': args.strategy},
               'trajectory_planner': {'rate_hz': args.rate}}
     rclpy.init()
-    node = None
+    node = executor = None
     windows, audit, refused, runs = [], [], None, 0
     try:
         for n in NODES[::-1]:
@@ -185,6 +185,8 @@ def main(argv=None):
         print(f'audit of {len(cmds)} actuator setpoints: {time.monotonic() - t0:.1f} s',
               file=sys.stderr)
     finally:
+        if executor is not None:
+            executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

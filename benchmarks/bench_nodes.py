@@ -69,7 +69,7 @@ def main(argv=None):
               'trajectory_planner': {'rate_hz': args.rate, 'duration': args.duration}}
     rows = []
     rclpy.init()
-    node = None
+    node = executor = None
     try:
         for n in names:
             group.start(n, params[n])
@@ -147,6 +147,8 @@ def main(argv=None):
                          float(md['latency_ms_p50']), float(md['latency_ms_p99']),
                          float(md['latency_ms_max']), cpu, wall))
     finally:
+        if executor is not None:
+            executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
