@@ -7,13 +7,15 @@ every pose setpoint got its actuator setpoint or was refused by kinematics with 
 (nothing vanished), and refusals stay below 0.5 % (on two cores a CPU-overload episode can
 delay the stream past ``max_stamp_age``: those setpoints are refused, see
 docs/reliability.md); resident memory growth of each node at most 5 MB from the first to the
-last window; no latency drift (the last window's median latency at most twice the first
-one's plus 2 ms).
+last window; no latency drift (the median latency of the last three 5 s windows at most
+twice that of the first three plus 2 ms: medians of windows, so that one noisy window of a
+loaded CI machine is not taken for a trend).
 """
 
 import json
 import os
 from pathlib import Path
+import statistics
 import subprocess
 import sys
 
@@ -28,7 +30,7 @@ def test_thirty_seconds_at_one_kilohertz(tmp_path):
     out = tmp_path / 'load.json'
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     proc = subprocess.run([sys.executable, str(ROOT / 'benchmarks' / 'bench_load.py'),
-                           '--duration', '30', '--window', '10', '--json', str(out)],
+                           '--duration', '30', '--window', '5', '--json', str(out)],
                           env=env, capture_output=True, text=True, timeout=180)
     assert out.exists(), proc.stderr[-3000:]
     res = json.loads(out.read_text(encoding='utf-8'))
@@ -38,6 +40,7 @@ def test_thirty_seconds_at_one_kilohertz(tmp_path):
     assert res['lost'] <= (res['refused'] or 0), report          # nothing vanished
     assert res['lost'] <= 0.005 * total, report
     assert all(v <= 5.0 for v in res['rss_growth_mb'].values()), report
-    first, last = res['windows'][0], res['windows'][-1]
-    assert last['latency_ms_p50'] <= 2.0 * first['latency_ms_p50'] + 2.0, report
+    p50 = [w['latency_ms_p50'] for w in res['windows']]
+    assert len(p50) >= 6, report
+    assert statistics.median(p50[-3:]) <= 2.0 * statistics.median(p50[:3]) + 2.0, report
     assert proc.returncode in (0, 1), report      # 1: something was refused (checked above)
