@@ -24,7 +24,7 @@ redundancy_manager:
     settle_velocity_tolerance: 0.005
     settle_count: 3
     settle_timeout: 5.0            # s, then fault
-    state_timeout: 0.3             # s, fault (and hold) when /joint_states is silent in a run
+    state_timeout: 0.5             # s, fault (and hold) when /joint_states is silent in a run
     clock_timeout: 0.5             # s, fault when the planner clock is silent in a run
 kinematics:
   ros__parameters:

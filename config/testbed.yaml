@@ -20,7 +20,7 @@ redundancy_manager:
     settle_velocity_tolerance: 0.005
     settle_count: 5
     settle_timeout: 5.0
-    state_timeout: 0.3             # s, fault (and hold) when /joint_states is silent in a run
+    state_timeout: 0.5             # s, fault (and hold) when /joint_states is silent in a run
     clock_timeout: 0.5
 kinematics:
   ros__parameters:

@@ -10,6 +10,8 @@ and checks that nothing moves while the suite is in fault, until the explicit re
 """
 
 import math
+import re
+import time
 
 from conftest import close_session, make_session, mock_params, start_suite
 import numpy as np
@@ -85,7 +87,13 @@ def _audit(session):
 
 
 def _finish_after_reset(session, group):
+    # a just restarted driver or manager may not have its first measurement yet: reset is
+    # refused with that reason until it has (bounded)
+    deadline = time.monotonic() + 10.0
     ok, msg = _trigger(session, '/redundancy_manager/reset')
+    while not ok and msg.startswith('cannot reset: no ') and time.monotonic() < deadline:
+        session.spin_for(0.2)
+        ok, msg = _trigger(session, '/redundancy_manager/reset')
     assert ok, msg
     try:
         session.spin_until(lambda: session.mon.planner_state == 'done', 30.0,
@@ -110,7 +118,10 @@ def test_mock_driver_killed_mid_trajectory(suite):
     group.kill('mock_driver')
     session.spin_until(lambda: _manager(session).startswith('fault no /joint_states'), 3.0,
                        'the manager fault')
-    session.spin_until(lambda: session.mon.planner_state == 'held 1', 3.0, 'the planner held')
+    # held in segment 1, or at vertex 2 if the segment ended within the watchdog's time
+    stopped = ('held 1', 'waiting_at_vertex 2')
+    session.spin_until(lambda: session.mon.planner_state in stopped, 3.0, 'the planner held')
+    held_state = session.mon.planner_state
     session.spin_until(lambda: 'no /joint_states' in session.diagnostics('kinematics').get(
         '_message', ''), 3.0, 'the kinematics watchdog')
     session.spin_for(0.5)
@@ -130,7 +141,7 @@ def test_mock_driver_killed_mid_trajectory(suite):
     session.spin_until(at_held, 20.0, 'the new driver at the held setpoint')
     t_up = session.mon.rec.positions[-1][0]
     session.spin_for(1.5)
-    assert session.mon.planner_state == 'held 1'
+    assert session.mon.planner_state == held_state
     assert _manager(session).startswith('fault')
     after = [c for c in session.mon.rec.commands if c[0] > t_back]
     assert after, 'kinematics forwards the held setpoint again'
@@ -160,12 +171,15 @@ def test_stuck_delta_times_out_and_holds(suite):
     res = session.set_parameters('mock_driver', {'fault_stuck_joint': 'delta'})
     assert res == [(True, '')]
     _start_and_wait_for(session, 'waiting_at_vertex 0')
+    # at vertex 0, or at vertex 1 if the driver got its first command (where it starts)
+    # only during the vertex-0 move
+    session.spin_until(lambda: 'did not settle' in _manager(session), 10.0, 'the timeout')
     t0 = _now(session)
-    session.spin_until(lambda: 'did not settle' in _manager(session), 5.0, 'the timeout')
+    k = re.search(r'at vertex (\d+)', _manager(session)).group(1)
     session.spin_until(lambda: (session.mon.planner_state or '').startswith(
-        'waiting_at_vertex 0'), 2.0, 'the planner still waiting')
+        f'waiting_at_vertex {k}'), 2.0, 'the planner still waiting')
     session.spin_for(1.0)
-    assert session.mon.planner_state.startswith('waiting_at_vertex 0')
+    assert session.mon.planner_state.startswith(f'waiting_at_vertex {k}')
     assert _still(session.mon.rec.setpoints, t0) <= 1e-9      # the end-effector stays held
     assert session.set_parameters('mock_driver', {'fault_stuck_joint': ''}) == [(True, '')]
     _finish_after_reset(session, group)

@@ -53,7 +53,7 @@ class Kinematics(ParamNode):
                             1e-3, 10.0)
         self.max_age = self.param('max_stamp_age', 0.5, 'refuse a pose setpoint stamped more '
                                   'than this (s) in the past or in the future', 1e-3, 60.0)
-        # the backstops: the manager (state_timeout 0.3 s) and the planner (manager_timeout
+        # the backstops: the manager (state_timeout 0.5 s) and the planner (manager_timeout
         # 0.5 s) hold the motion smoothly (0.2 s ramp) before these trip
         self.state_dog = Watchdog(self.param(
             'state_timeout', 1.0, 'hold (refuse every setpoint) when /joint_states is silent '

@@ -70,7 +70,7 @@ class RedundancyManager(ParamNode):
                            1, 1000)
         timeout = self.param('settle_timeout', 5.0, 'fault if not settled after this (s)',
                              0.01, 600.0)
-        state_timeout = self.param('state_timeout', 0.3, 'fault (and hold the planner) when '
+        state_timeout = self.param('state_timeout', 0.5, 'fault (and hold the planner) when '
                                    '/joint_states is silent this long during a run (s)',
                                    1e-3, 60.0)
         clock_timeout = self.param('clock_timeout', 0.5, 'fault when the planner clock is '

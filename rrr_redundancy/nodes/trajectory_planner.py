@@ -82,7 +82,8 @@ class TrajectoryPlanner(ParamNode):
         self.create_subscription(String, '/redundancy_manager/state', self.on_manager_state,
                                  LATCHED_QOS)
         self.manager_state = ''
-        self.manager_hold = ''
+        self.manager_hold = ''        # the reason of the current episode ('' = none)
+        self.manager_held = False     # this node held the motion for it
         self.create_timer(0.05, self.check_manager)
         self.create_timer(1.0, self.publish_diagnostics)
         self.ready = True
@@ -194,18 +195,21 @@ class TrajectoryPlanner(ParamNode):
         if not why:
             running = self.manager_state.split(' ')[0] in ('moving', 'reconfiguring',
                                                            'settling')
-            if self.manager_hold.startswith('no /redundancy_manager/state') and core.held \
-                    and running:
+            if self.manager_held and self.manager_hold.startswith('no /redundancy') and \
+                    core.held and running:
                 _, text = core.hold(False)       # it was only late, not in fault: go on
                 self.get_logger().warning(f'the redundancy manager is back ('
                                           f'{self.manager_state.split(" strategy=")[0]}): '
                                           f'resume ({text})')
-            self.manager_hold = ''
+            self.manager_hold, self.manager_held = '', False
             return
-        if not core.handshake or core.phase in (IDLE, DONE) or core.held or self.manager_hold:
+        if self.manager_hold:
+            return                    # this episode is handled (held, or already held)
+        self.manager_hold = why
+        if not core.handshake or core.phase in (IDLE, DONE) or core.held:
             return
         _, text = core.hold(True)
-        self.manager_hold = why
+        self.manager_held = True
         self.get_logger().error(f'{why}: hold ({text})')
         self.publish_status(DiagnosticStatus.ERROR[0], f'{why}: held', {'state': core.state})
 

@@ -90,7 +90,7 @@ class PlanExecutor:
     def __init__(self, mechanism, actuator, strategy: str = 'discrete',
                  options: Optional[StrategyOptions] = None, settle_tol: float = 1e-4,
                  settle_vel_tol: float = 5e-3, settle_count: int = 3,
-                 settle_timeout: float = 5.0, state_timeout: float = 0.3,
+                 settle_timeout: float = 5.0, state_timeout: float = 0.5,
                  clock_timeout: float = 0.5):
         reason = check_strategy(strategy)
         if reason:
