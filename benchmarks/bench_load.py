@@ -7,10 +7,10 @@ driver at 250 Hz); t_I runs again and again with ``--strategy`` (default discret
 load that are not counted. A lean monitor in this process (EventsExecutor)
 records the stamps of /ee_pose_setpoint and /actuator_setpoints and every actuator setpoint.
 Per window of ``--window`` seconds it reports: pose setpoints, lost ones (a pose setpoint
-with no actuator setpoint of its stamp; the last second of a window waits for the next one),
-the latency from the pose stamp to the receipt of the actuator setpoint here (p50, p99, max),
-the resident memory of every node process, and at the end the audit of every actuator
-setpoint (nothing unsafe) and the kinematics' refusals.
+with no actuator setpoint of its stamp 1 s later; settled every second, and once more one
+second after the last window), the latency from the pose stamp to the receipt of the
+actuator setpoint here (p50, p99, max), the resident memory of every node process, and at
+the end the audit of every actuator setpoint (nothing unsafe) and the kinematics' refusals.
 
 Run: ``.venv/bin/python benchmarks/bench_load.py [--duration 600] [--json out.json]``
 (sets LOCALHOST discovery and a random ROS_DOMAIN_ID unless given). Prints a Markdown table;
@@ -119,9 +119,30 @@ def main(argv=None):
                 spin_until(fut.done, 10.0, 'start')
                 spin_until(lambda: st['planner'] not in ('idle', 'done'), 10.0, 'running')
             executor.spin_once(timeout_sec=0.01)
-        carry_poses, kept_cmds, kept_poses = {}, [], []
+        kept_cmds, kept_poses = [], []
+        win = {'lat': [], 'lost': 0, 'poses': 0}
+
+        def mature(cut):
+            """Settle the pose setpoints stamped up to ``cut`` (ns): latency or lost."""
+            poses, acts = st['poses'], st['acts']
+            done = [s for s in poses if s <= cut]
+            for s in done:
+                got = acts.pop(s, None)
+                if got is None:
+                    win['lost'] += 1
+                else:
+                    win['lat'].append((got - s) * 1e-6)
+            win['poses'] += len(done)
+            if done:
+                kept_poses.append(np.array([(s, *poses.pop(s)) for s in done]))
+            for s in [s for s in acts if s <= cut]:
+                del acts[s]                          # (a pose setpoint the monitor missed)
+            cmds, st['cmds'] = st['cmds'], []
+            if cmds:
+                kept_cmds.append(np.array(cmds))
+
         t_end = time.monotonic() + args.duration
-        t_window = time.monotonic()
+        t_window = t_mature = time.monotonic()
         cpu0 = {n: cpu_seconds(pid) for n, pid in pids.items()}
         st['poses'].clear()
         st['acts'].clear()
@@ -139,44 +160,42 @@ def main(argv=None):
                 spin_until(lambda: st['planner'] not in ('idle', 'done'), 10.0, 'running')
             executor.spin_once(timeout_sec=0.01)
             now = time.monotonic()
+            # a pose setpoint older than 1 s must have its actuator setpoint; settled every
+            # second in small batches (a whole window at once stalls this monitor for a few
+            # hundred ms, and the queued setpoints would count that as latency)
+            if now - t_mature >= 1.0:
+                t_mature = now
+                mature(time.time_ns() - 1_000_000_000)
             if now - t_window < args.window and now < t_end:
                 continue
-            # close the window: poses older than 1 s must have their actuator setpoint
             wall = now - t_window
-            cut = time.time_ns() - 1_000_000_000
-            poses = {**carry_poses, **st['poses']}
-            st['poses'] = {}
-            done_p = {s: v for s, v in poses.items() if s <= cut}
-            carry_poses = {s: v for s, v in poses.items() if s > cut}
-            acts = st['acts']
-            lat = np.array([(acts[s] - s) * 1e-6 for s in done_p if s in acts])
-            lost = sum(1 for s in done_p if s not in acts)
-            for s in list(acts):
-                if s <= cut:
-                    del acts[s]
-            # keep what the audit needs compactly; it runs after the load (it would stall
-            # this monitor for a second per window and inflate its latency figures)
-            cmds, st['cmds'] = st['cmds'], []
-            if cmds:
-                kept_cmds.append(np.array(cmds))
-            kept_poses.append(np.array([(s, *v) for s, v in done_p.items()]))
+            lat = np.array(win['lat'])
             cpu1 = {n: cpu_seconds(pid) for n, pid in pids.items()}
             windows.append({
                 't_s': round(args.duration - max(t_end - now, 0.0), 1),
-                'pose_setpoints': len(done_p), 'lost': lost,
+                'pose_setpoints': win['poses'], 'lost': win['lost'],
                 'latency_ms_p50': float(np.percentile(lat, 50)) if lat.size else math.nan,
                 'latency_ms_p99': float(np.percentile(lat, 99)) if lat.size else math.nan,
                 'latency_ms_max': float(lat.max()) if lat.size else math.nan,
                 'rss_mb': {n: round(rss_mb(pid), 1) for n, pid in pids.items()},
                 'cpu_pct': {n: round(100.0 * (cpu1[n] - cpu0[n]) / wall, 1) for n in pids}})
+            win = {'lat': [], 'lost': 0, 'poses': 0}
             cpu0, t_window = cpu1, now
             print(f'window {len(windows)}: {windows[-1]}', file=sys.stderr, flush=True)
+        t_wait = time.monotonic() + 1.0               # the last second's actuator setpoints
+        while time.monotonic() < t_wait:
+            executor.spin_once(timeout_sec=0.01)
+        last_cut = time.time_ns() - 1_000_000_000
+        mature(last_cut)
+        if windows:
+            windows[-1]['pose_setpoints'] += win['poses']
+            windows[-1]['lost'] += win['lost']
         refused = st['diag'].get('kinematics', {}).get('refused')
         refused = int(float(refused)) if refused not in (None, '') else None
         cmds = np.concatenate(kept_cmds) if kept_cmds else np.zeros((0, 5))
         cmds = cmds[np.argsort(cmds[:, 0], kind='stable')] if len(cmds) else cmds
         pose_arr = np.concatenate(kept_poses + [np.array(
-            [(s, *v) for s, v in carry_poses.items()]).reshape(-1, 4)])
+            [(s, *v) for s, v in st['poses'].items()]).reshape(-1, 4)])
         pose_by_stamp = {int(r[0]): tuple(r[1:]) for r in pose_arr}
         t0 = time.monotonic()
         audit = audit_commands([(int(c[0]), *c[1:]) for c in cmds], mech, 2e-3,

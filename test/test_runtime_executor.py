@@ -122,3 +122,30 @@ def test_a_fault_is_cleared_by_a_new_start(setup):
     ex.on_clock(502_000_000, 0.0, 0, 0.0, 'waiting_at_vertex 0')
     assert ex.phase in ('reconfiguring', 'settling') and ex.fault is None
     assert any('fault cleared' in line for line in ex.log)
+
+
+def test_a_reconfiguration_starts_with_the_first_tick_after_the_planning(setup):
+    # the planning blocks the manager: the ticks queued meanwhile (stamped before the clock
+    # read after the planning) hold delta; the move starts at the first tick stamped later
+    mech, act, traj = setup
+    now = [0]
+    ex = PlanExecutor(mech, act, 'discrete', clock=lambda: now[0])
+    ex.set_trajectory(traj)
+    ex.on_measured(0.0, 0.0)
+    lag = 30_000_000
+    cmds = []
+    for i in range(100):
+        stamp = i * 2_000_000
+        now[0] = stamp + lag                         # read by the executor after planning
+        cmd = ex.on_clock(stamp, 0.0, 0, 0.0, 'waiting_at_vertex 0')
+        cmds.append((stamp, cmd.delta, cmd.velocity))
+        if i == 0:
+            assert ex.phase == 'reconfiguring' and ex.move_not_before == lag
+            move = ex.move
+    held = [c for c in cmds if c[0] < lag]
+    assert held and all(d == move.start and v == 0.0 for _, d, v in held)
+    moving = [c for c in cmds if c[0] >= lag]
+    assert ex.move_t0 == lag and abs(move.distance) > 1e-3
+    for stamp, d, v in moving:
+        ref = move.at(min((stamp - lag) * 1e-9, move.duration))
+        assert d == pytest.approx(float(ref[0])) and v == pytest.approx(float(ref[1]))

@@ -79,7 +79,7 @@ class RedundancyManager(ParamNode):
         actuator = DeltaActuator.for_mechanism(self.mech, v_max=v_max, a_max=a_max)
         options = StrategyOptions(det_hard=det_hard, det_min=det_min, gamma_max=gamma_max)
         self.ex = PlanExecutor(self.mech, actuator, strategy, options, tol, vtol, count,
-                               timeout, state_timeout, clock_timeout)
+                               timeout, state_timeout, clock_timeout, clock=self.now_ns)
         self.delta_pub = self.create_publisher(JointState, '/delta_setpoint', STREAM_QOS)
         self.state_pub = self.create_publisher(String, '~/state', LATCHED_QOS)
         self.continue_client = self.create_client(Trigger, '/trajectory_planner/continue')

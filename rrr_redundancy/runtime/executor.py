@@ -11,7 +11,8 @@ Protocol (see docs/nodes.md): the planner waits at every vertex k that is not gr
   (k = 0) or a strategy change is pending (the change takes effect there), with the
   commanded delta as the current one. A reconfiguration of the plan at k is commanded as the
   time-optimal rest-to-rest move, sampled at the stamps of the planner's clock ticks (the pose
-  is held exactly meanwhile); then the executor waits until the measured delta has settled
+  is held exactly meanwhile) from the first tick stamped after the plan was ready (``clock``;
+  the ticks queued during the planning hold delta at rest); then the executor waits until the measured delta has settled
   within ``settle_tol`` (and ``settle_vel_tol``) on ``settle_count`` consecutive
   measurements, and only then asks to grant vertex k.
 * While segment k runs, the delta of a continuous plan is commanded at every clock tick from
@@ -35,7 +36,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import List, Optional, Tuple
+from typing import Callable, List, Optional, Tuple
 
 import numpy as np
 
@@ -91,7 +92,7 @@ class PlanExecutor:
                  options: Optional[StrategyOptions] = None, settle_tol: float = 1e-4,
                  settle_vel_tol: float = 5e-3, settle_count: int = 3,
                  settle_timeout: float = 5.0, state_timeout: float = 0.5,
-                 clock_timeout: float = 0.5):
+                 clock_timeout: float = 0.5, clock: Optional[Callable[[], int]] = None):
         reason = check_strategy(strategy)
         if reason:
             raise ValueError(reason)
@@ -119,6 +120,8 @@ class PlanExecutor:
         self.target = self.delta_cmd
         self.move: Optional[RestToRestMove] = None
         self.move_t0: Optional[int] = None
+        self.move_not_before: Optional[int] = None  # the move starts at a tick stamped later
+        self.clock = clock                        # now (ns), the stamps' time base, or None
         self.settled_n = 0
         self.settle_t0: Optional[int] = None
         self.last_stamp: Optional[int] = None
@@ -295,9 +298,7 @@ class PlanExecutor:
             self.target = target
             self.recovering = True
             if abs(target - self.delta_cmd) > 0.0:
-                self.move = self.actuator.move(self.delta_cmd, target)
-                self.move_t0 = None
-                self.phase = 'reconfiguring'
+                self._start_move(target)
             else:
                 self._settling(now_ns)
             self.log.append(f'reset: fault cleared ({old}); delta {self.delta_cmd:.5f} -> '
@@ -373,9 +374,7 @@ class PlanExecutor:
         rec = sp.reconfiguration
         self.target = sp.delta_start
         if rec is not None and abs(sp.delta_start - self.delta_cmd) > 0.0:
-            self.move = self.actuator.move(self.delta_cmd, sp.delta_start)
-            self.move_t0 = None
-            self.phase = 'reconfiguring'
+            self._start_move(sp.delta_start)
             self.log.append(f'vertex {k}: reconfiguring delta {self.delta_cmd:.5f} -> '
                             f'{sp.delta_start:.5f} m in {self.move.duration:.3f} s')
             if not rec.initial:
@@ -383,6 +382,20 @@ class PlanExecutor:
                 self.reconfiguration_time_done += self.move.duration
         else:
             self._settling(now_ns)
+
+    def _start_move(self, end: float):
+        """
+        Command the rest-to-rest move of delta from the commanded value to ``end`` (m).
+
+        The move starts at the first clock tick stamped at or after now (``clock``, read after
+        the planning): the ticks queued meanwhile are answered with delta at rest, so delta
+        never starts moving with setpoints that are already late (the kinematics node would
+        see them arrive in a burst, faster than the move).
+        """
+        self.move = self.actuator.move(self.delta_cmd, end)
+        self.move_t0 = None
+        self.move_not_before = self.clock() if self.clock is not None else None
+        self.phase = 'reconfiguring'
 
     def _settling(self, now_ns: Optional[int]):
         self.phase = 'settling'
@@ -425,13 +438,14 @@ class PlanExecutor:
             return None                       # the actual delta is not known yet
         cmd = None
         if self.phase == 'reconfiguring':
-            if self.move_t0 is None:
+            if self.move_t0 is None and (self.move_not_before is None or
+                                         stamp_ns >= self.move_not_before):
                 self.move_t0 = stamp_ns
-            tau = (stamp_ns - self.move_t0) * 1e-9
+            tau = -1.0 if self.move_t0 is None else (stamp_ns - self.move_t0) * 1e-9
             if tau >= self.move.duration:
                 self.delta_cmd, self.vel_cmd = self.move.end, 0.0
                 self._settling(stamp_ns)
-            else:
+            elif tau >= 0.0:
                 d, v, _ = self.move.at(tau)
                 self.delta_cmd, self.vel_cmd = float(d), float(v)
             cmd = DeltaCommand(self.delta_cmd, self.vel_cmd, stamp_ns)
