@@ -117,7 +117,7 @@ def test_the_kinematics_path_publishes_only_what_the_audit_passes(seq):
     from rrr_redundancy.runtime.audit import audit_commands
     from rrr_redundancy.runtime.pairing import SetpointPairing
     gate = IkGate(MECH, 2e-3, LIMITS, V_MAX, SLACK, max_dt=0.1)
-    pairing = SetpointPairing(max_wait_ns=3_000_000)
+    pairing = SetpointPairing(max_wait_ns=3_000_000, max_rate=V_MAX[3], max_dt=0.1)
     pose, delta, stamp = np.array(CENTRE), 0.0, 10_000_000_000
     published, poses = [], {}
 

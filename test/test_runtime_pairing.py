@@ -1,6 +1,7 @@
 """Pairing of pose and delta setpoints in the kinematics node (pure logic, no ROS)."""
 
 from hypothesis import given, settings, strategies as st
+import numpy as np
 
 from rrr_redundancy.runtime.pairing import SetpointPairing
 
@@ -138,3 +139,57 @@ def test_a_manager_late_from_the_start_delays_delta_without_a_jump():
     assert [x.stamp_ns for x in out] == [k * MS for k in range(1, 40)]
     steps = [b.delta - a.delta for a, b in zip(out, out[1:])]
     assert max(steps) <= 1e-3 + 1e-12 and min(steps) >= 0.0
+
+
+def test_after_a_lag_delta_catches_up_through_the_managers_setpoints():
+    """A manager 30 ticks late, then a burst: no step above max_rate dt, in the stream's order."""
+    rate = 2.0                                       # m/s: 2 mm per 1 ms tick
+    p = SetpointPairing(max_wait_ns=20 * MS, max_rate=rate)
+    manager = [0.8e-3 * min(k, 120) for k in range(200)]   # 0.8 m/s, then at rest
+    p.on_delta(0.0, 0.0, 0)
+    out = []
+    for k in range(1, 200):
+        out += p.on_pose(pose(k), k * MS)
+        if k < 10 or k >= 40:                        # silent from tick 10 to 39, then all
+            for j in (range(k, k + 1) if k < 10 else range(10, k + 1) if k == 40 else [k]):
+                out += p.on_delta(manager[j], 0.8 if j < 120 else 0.0, j * MS)
+    assert [x.stamp_ns for x in out] == [k * MS for k in range(1, 200)]
+    deltas = [x.delta for x in out]
+    steps = np.diff(deltas) / np.diff([x.stamp_ns * 1e-9 for x in out])
+    assert np.all(np.abs(steps) <= rate * (1 + 1e-9))
+    assert all(d in manager for d in deltas)          # the manager's own setpoints, in order
+    assert deltas == sorted(deltas)
+    assert out[-1].delta == manager[199] and p.behind == 0.0 and p.behind_pairs > 0
+
+
+def test_a_delta_setpoint_that_jumps_is_passed_on_as_it_is():
+    """The catch-up never softens a jump of the stream itself: the gate has to refuse it."""
+    p = SetpointPairing(max_rate=1.0)
+    p.on_delta(0.0, 0.0, 0)
+    p.on_pose(pose(0), 0)
+    p.on_delta(0.2, 0.0, 0)                          # 0.2 m away: not a catch-up
+    assert [x.delta for x in p.on_pose(pose(1), MS)] == [0.2]
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.integers(0, 3), min_size=5, max_size=120),
+       st.floats(0.1, 1.0))
+def test_any_lag_pattern_of_a_limited_stream_publishes_within_the_rate(deliveries, speed):
+    """The manager answers every tick at ``speed`` x the limit; its setpoints arrive in bursts."""
+    rate = 2.0
+    p = SetpointPairing(max_wait_ns=5 * MS, max_rate=rate)
+    p.on_delta(0.0, 0.0, 0)
+    manager = [speed * rate * 1e-3 * k for k in range(len(deliveries) + 1)]
+    out, sent = [], 1
+    for k, n in enumerate(deliveries, start=1):
+        out += p.on_pose(pose(k), k * MS)
+        for _ in range(n):                           # 0..3 of the pending answers arrive
+            if sent <= k:
+                out += p.on_delta(manager[sent], speed * rate, sent * MS)
+                sent += 1
+    stamps = [x.stamp_ns * 1e-9 for x in out]
+    deltas = [x.delta for x in out]
+    assert stamps == sorted(set(stamps))
+    if len(out) > 1:
+        assert np.all(np.abs(np.diff(deltas)) <= rate * np.diff(stamps) * (1 + 1e-9) + 1e-12)
+    assert deltas == sorted(deltas) and all(d in manager for d in deltas)

@@ -9,8 +9,10 @@ driver holds the last safe one) and is reported on /diagnostics.
 Exactly one actuator setpoint per pose setpoint, with its stamp, in stamp order: while the
 manager streams delta (every tick), a pose setpoint waits for the delta setpoint of its
 stamp; otherwise it goes with the latest delta (:class:`rrr_redundancy.runtime.pairing.
-SetpointPairing`). A delta setpoint alone publishes nothing: without pose setpoints (the
-planner is gone) the driver keeps the last setpoint and nothing is extrapolated.
+SetpointPairing`); after a lag of the manager, delta catches up through the manager's own
+delta setpoints within the delta velocity limit (``delta_behind_*`` on /diagnostics). A delta
+setpoint alone publishes nothing: without pose setpoints (the planner is gone) the driver
+keeps the last setpoint and nothing is extrapolated.
 """
 
 from __future__ import annotations
@@ -72,7 +74,7 @@ class Kinematics(ParamNode):
             'delta_wait', 0.05, 'while the manager streams a moving delta, a pose setpoint '
             'waits up to this long (s) for the delta of its stamp, then goes with the latest',
             0.0, 1.0,
-            read_only=True) * 1e9)))
+            read_only=True) * 1e9)), max_rate=v_max[3], max_dt=max_dt)
         self.last_error_ns = self.last_log_ns = self.last_refusal_ns = 0
         self.log_refused = 0
         self.published = 0
@@ -94,10 +96,11 @@ class Kinematics(ParamNode):
                 self.gate.theta_limits[:, 1] = p.value
             elif p.name == 'v_max':
                 self.gate.steps.v_max[:] = p.value
+                self.pairing.max_rate = float(p.value[3])
             elif p.name == 'step_slack':
                 self.gate.steps.slack = float(p.value)
             elif p.name == 'max_step_dt':
-                self.gate.steps.max_dt = float(p.value)
+                self.gate.steps.max_dt = self.pairing.max_dt = float(p.value)
             elif p.name == 'max_stamp_age':
                 self.max_age = float(p.value)
             elif p.name == 'state_timeout':
@@ -207,6 +210,8 @@ class Kinematics(ParamNode):
         self.publish_status(level, message, {
             'published': self.published, 'refused': self.refused,
             'last_refusal': self.last_refusal,
+            'delta_behind_m': self.pairing.behind,
+            'delta_behind_setpoints': self.pairing.behind_pairs,
             'abs_det_a': abs(r.det_a) if r else math.nan,
             'min_abs_det_a': self.min_det,
             'gamma_m': r.gamma if r else math.nan,

@@ -12,9 +12,9 @@ Protocol (see docs/nodes.md): the planner waits at every vertex k that is not gr
   commanded delta as the current one. A reconfiguration of the plan at k is commanded as the
   time-optimal rest-to-rest move, sampled at the stamps of the planner's clock ticks (the pose
   is held exactly meanwhile) from the first tick stamped after the plan was ready (``clock``;
-  the ticks queued during the planning hold delta at rest); then the executor waits until the measured delta has settled
-  within ``settle_tol`` (and ``settle_vel_tol``) on ``settle_count`` consecutive
-  measurements, and only then asks to grant vertex k.
+  the ticks queued during the planning hold delta at rest); then the executor waits until
+  the measured delta has settled within ``settle_tol`` (and ``settle_vel_tol``) on
+  ``settle_count`` consecutive measurements, and only then asks to grant vertex k.
 * While segment k runs, the delta of a continuous plan is commanded at every clock tick from
   the plan's profile at the tick's motion time (times the clock's rate for the velocity). If
   segment k + 1 starts without a reconfiguration, vertex k + 1 is granted in advance, so the

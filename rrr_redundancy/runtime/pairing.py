@@ -17,6 +17,18 @@ order:
 * otherwise it goes out at once with the latest delta;
 * a delta setpoint that arrives before the pose setpoint of its stamp is kept for it.
 
+After the manager lagged (its delta setpoints came late, or the waiting poses were released
+without them) the published delta is behind the manager's, and the late setpoints arrive in
+a burst. With ``max_rate`` (m/s, the delta velocity limit of the step gate) the delta of a
+pair then catches up **through the manager's own delta setpoints, in order**: it skips ahead
+to the newest one within ``max_rate dt`` of the last pair's delta (``dt`` the stamp
+difference, capped at ``max_dt``), and at least to the next one. So a burst of late delta
+setpoints never makes delta jump (the published deltas are a subsequence of the manager's,
+as fast as the velocity limit allows; while the manager's delta moves faster than half the
+limit the lag stays until it slows down, at the latest at the end of its move), while a
+delta setpoint that itself jumps from the previous one is passed on as it is and refused by
+the gate.
+
 So a pose and the delta computed for it are never split over two setpoints while delta
 moves, no stamp is published twice, and a delta setpoint alone (no pose setpoint, e.g. the
 planner is gone) publishes nothing. Waiting starts only with a manager on time, so entering
@@ -28,10 +40,13 @@ stream, in order).
 from __future__ import annotations
 
 import collections
+import math
 from typing import Deque, Dict, List, NamedTuple, Optional, Tuple
 
 #: delta setpoints kept ahead of their pose setpoint (a few ticks are plenty)
 MAX_EARLY = 16
+#: delta setpoints kept for a catch-up after a lag (2 s of a 1 kHz stream)
+MAX_TRAIL = 2000
 
 
 class Pair(NamedTuple):
@@ -50,11 +65,21 @@ class SetpointPairing:
     ``max_wait_ns``: how long (in pose stamps) a pose setpoint waits for its delta while the
     manager streams; after that it goes with the latest delta (a late manager then delays
     delta smoothly instead of making it jump when its setpoints catch up).
+    ``max_rate`` (m/s) and ``max_dt`` (s): the catch-up after a lag (see the module); the
+    default (inf) takes the latest delta at once.
     """
 
-    def __init__(self, max_wait_ns: int = 50_000_000):
+    def __init__(self, max_wait_ns: int = 50_000_000, max_rate: float = math.inf,
+                 max_dt: float = math.inf):
         self.max_wait_ns = int(max_wait_ns)
+        self.max_rate = float(max_rate)
+        self.max_dt = float(max_dt)
         self.delta: Optional[Tuple[float, float]] = None   # latest (delta, velocity)
+        # the delta setpoints taken since the one of the last pair, in order (catch-up)
+        self.trail: Deque[Tuple[float, float]] = collections.deque(maxlen=MAX_TRAIL)
+        self.out: Optional[Tuple[int, float, float]] = None   # last pair: stamp, delta, vel
+        self.behind = 0.0        # how far (m) the last pair's delta was behind the latest
+        self.behind_pairs = 0    # pairs whose delta was on the way to the latest
         self.pending: Deque[Tuple[Tuple[float, float, float], int]] = collections.deque()
         self.early: Dict[int, Tuple[float, float]] = {}
         self.pose_stamps: List[int] = []                   # the last two pose stamps
@@ -76,10 +101,31 @@ class SetpointPairing:
         last = self.pose_stamps[-1] if self.pose_stamps else None
         return last is not None and stamp_ns <= last
 
+    def _take(self, delta: Tuple[float, float]):
+        """Make ``delta`` (delta m, velocity m/s) the latest delta setpoint."""
+        self.delta = delta
+        self.trail.append(delta)
+
+    def _catch_up(self, stamp: int) -> Tuple[float, float]:
+        """Return the delta for a pair at ``stamp``: the latest, or on the way to it."""
+        if self.out is None or not self.trail or not math.isfinite(self.max_rate):
+            self.trail.clear()
+            return self.delta
+        dt = min(max(stamp - self.out[0], 0) * 1e-9, self.max_dt)
+        allowed = self.max_rate * dt * (1.0 + 1e-9) + 1e-12
+        chosen = self.trail.popleft()          # at least the next one (a jump: the gate's)
+        while self.trail and abs(self.trail[0][0] - self.out[1]) <= allowed:
+            chosen = self.trail.popleft()
+        return chosen
+
     def _pair(self, pose, stamp, delta) -> List[Pair]:
         if delta is None:
             return []                          # no delta yet: nothing can be solved
-        return [Pair(pose, delta[0], delta[1], stamp)]
+        d, v = self._catch_up(stamp)
+        self.behind = abs(self.delta[0] - d)
+        self.behind_pairs += self.behind > 0.0
+        self.out = (stamp, d, v)
+        return [Pair(pose, d, v, stamp)]
 
     def _release(self, until_stamp: Optional[int] = None) -> List[Pair]:
         """Send the waiting poses older than ``until_stamp`` (all if None) with the latest."""
@@ -100,10 +146,10 @@ class SetpointPairing:
             self.recent.popleft()
         older = sorted(s for s in self.early if s < stamp_ns)
         for s in older:                        # deltas for poses that never came: the
-            self.delta = self.early.pop(s)     # newest is the latest delta
+            self._take(self.early.pop(s))      # newest is the latest delta
         if stamp_ns in self.early:
             out += self._release()
-            self.delta = self.early.pop(stamp_ns)
+            self._take(self.early.pop(stamp_ns))
             self.answered += 1
             out += self._pair(pose, stamp_ns, self.delta)
         elif (self.streaming and self.moving) or self.pending:   # wait for its delta
@@ -118,14 +164,14 @@ class SetpointPairing:
         """Take a delta setpoint; return the pairs to solve now, in stamp order."""
         if any(stamp == stamp_ns for _, stamp in self.pending):
             out = self._release(stamp_ns)      # their deltas were lost: the latest
-            self.delta = (delta, velocity)
+            self._take((delta, velocity))
             self.answered += 1
             return out + self._pair(*self.pending.popleft(), self.delta)
         if not self.pose_stamps or stamp_ns > self.pose_stamps[-1]:
             if len(self.early) < MAX_EARLY:    # ahead of its pose setpoint
                 self.early[stamp_ns] = (delta, velocity)
             return []
-        self.delta = (delta, velocity)         # for a pose already sent: the next one's
+        self._take((delta, velocity))          # for a pose already sent: the next one's
         if stamp_ns == self.pose_stamps[-1]:
             self.answered += 1                 # on time: the manager streams
         elif not (self.streaming and stamp_ns in self.recent):
