@@ -71,7 +71,7 @@ def main(argv=None):
               'trajectory_planner': {'rate_hz': args.rate}}
     rclpy.init()
     node = executor = None
-    windows, audit, refused, runs = [], [], None, 0
+    windows, audit, refused, behind, runs = [], [], None, None, 0
     try:
         for n in NODES[::-1]:
             group.start(n, params[n])
@@ -190,8 +190,9 @@ def main(argv=None):
         if windows:
             windows[-1]['pose_setpoints'] += win['poses']
             windows[-1]['lost'] += win['lost']
-        refused = st['diag'].get('kinematics', {}).get('refused')
-        refused = int(float(refused)) if refused not in (None, '') else None
+        kin = st['diag'].get('kinematics', {})
+        refused, behind = (int(float(kin[k])) if kin.get(k) not in (None, '') else None
+                           for k in ('refused', 'delta_behind_setpoints'))
         cmds = np.concatenate(kept_cmds) if kept_cmds else np.zeros((0, 5))
         cmds = cmds[np.argsort(cmds[:, 0], kind='stable')] if len(cmds) else cmds
         pose_arr = np.concatenate(kept_poses + [np.array(
@@ -227,12 +228,14 @@ def main(argv=None):
               f"{' / '.join(str(w['rss_mb'][n]) for n in NODES)} | "
               f"{' / '.join(str(w['cpu_pct'][n]) for n in NODES)} |")
     print(f'\nlost setpoints: {lost_total}; RSS growth first -> last window [MB]: {growth}; '
-          f'kinematics refusals: {refused}; audit of every actuator setpoint: '
+          f'kinematics refusals: {refused}; setpoints whose delta caught up after a lag of '
+          f'the manager: {behind}; audit of every actuator setpoint: '
           f'{"clean" if not audit else audit[:5]}')
     if args.json:
         with open(args.json, 'w', encoding='utf-8') as fh:
             json.dump({'windows': windows, 'lost': lost_total, 'rss_growth_mb': growth,
-                       'refused': refused, 'audit': audit, 'runs': runs}, fh, indent=1)
+                       'refused': refused, 'delta_behind_setpoints': behind,
+                       'audit': audit, 'runs': runs}, fh, indent=1)
     return 0 if lost_total == 0 and not audit else 1
 
 
