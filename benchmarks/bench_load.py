@@ -126,6 +126,10 @@ def main(argv=None):
             """Settle the pose setpoints stamped up to ``cut`` (ns): latency or lost."""
             poses, acts = st['poses'], st['acts']
             done = [s for s in poses if s <= cut]
+            for s in [s for s in done if s < t0_ns]:  # stamped in the warm-up: not counted
+                del poses[s]
+                acts.pop(s, None)
+            done = [s for s in done if s >= t0_ns]
             for s in done:
                 got = acts.pop(s, None)
                 if got is None:
@@ -144,8 +148,9 @@ def main(argv=None):
         t_end = time.monotonic() + args.duration
         t_window = t_mature = time.monotonic()
         cpu0 = {n: cpu_seconds(pid) for n, pid in pids.items()}
-        st['poses'].clear()
-        st['acts'].clear()
+        # counted: the pose setpoints stamped from now on (an actuator setpoint can arrive
+        # here before its pose setpoint: clearing the records instead would lose it)
+        t0_ns = time.time_ns()
         st['cmds'].clear()
         last_start = time.monotonic()
         while time.monotonic() < t_end:
@@ -168,6 +173,12 @@ def main(argv=None):
                 mature(time.time_ns() - 1_000_000_000)
             if now - t_window < args.window and now < t_end:
                 continue
+            if now >= t_end:                          # the last second's setpoints: one more
+                t_wait = now + 1.0                    # second of the same load, then settle
+                while time.monotonic() < t_wait:
+                    executor.spin_once(timeout_sec=0.01)
+                mature(time.time_ns() - 1_000_000_000)
+                now = time.monotonic()
             wall = now - t_window
             lat = np.array(win['lat'])
             cpu1 = {n: cpu_seconds(pid) for n, pid in pids.items()}
@@ -182,14 +193,6 @@ def main(argv=None):
             win = {'lat': [], 'lost': 0, 'poses': 0}
             cpu0, t_window = cpu1, now
             print(f'window {len(windows)}: {windows[-1]}', file=sys.stderr, flush=True)
-        t_wait = time.monotonic() + 1.0               # the last second's actuator setpoints
-        while time.monotonic() < t_wait:
-            executor.spin_once(timeout_sec=0.01)
-        last_cut = time.time_ns() - 1_000_000_000
-        mature(last_cut)
-        if windows:
-            windows[-1]['pose_setpoints'] += win['poses']
-            windows[-1]['lost'] += win['lost']
         kin = st['diag'].get('kinematics', {})
         refused, behind = (int(float(kin[k])) if kin.get(k) not in (None, '') else None
                            for k in ('refused', 'delta_behind_setpoints'))
@@ -228,8 +231,8 @@ def main(argv=None):
               f"{' / '.join(str(w['rss_mb'][n]) for n in NODES)} | "
               f"{' / '.join(str(w['cpu_pct'][n]) for n in NODES)} |")
     print(f'\nlost setpoints: {lost_total}; RSS growth first -> last window [MB]: {growth}; '
-          f'kinematics refusals: {refused}; setpoints whose delta caught up after a lag of '
-          f'the manager: {behind}; audit of every actuator setpoint: '
+          f'kinematics refusals: {refused}; setpoints whose delta was behind the latest of '
+          f'the manager (catching up after a lag): {behind}; audit of every actuator setpoint: '
           f'{"clean" if not audit else audit[:5]}')
     if args.json:
         with open(args.json, 'w', encoding='utf-8') as fh:

@@ -124,9 +124,11 @@ def test_a_fault_is_cleared_by_a_new_start(setup):
     assert any('fault cleared' in line for line in ex.log)
 
 
-def test_a_reconfiguration_starts_with_the_first_tick_after_the_planning(setup):
-    # the planning blocks the manager: the ticks queued meanwhile (stamped before the clock
-    # read after the planning) hold delta; the move starts at the first tick stamped later
+@pytest.mark.parametrize('offset', [0, 10**15])
+def test_a_reconfiguration_starts_with_the_first_tick_after_the_planning(setup, offset):
+    # the planning blocks the manager for `lag`: the ticks queued meanwhile hold delta; the
+    # move starts at the first tick stamped `lag` after the one that started the planning,
+    # whatever the offset between the manager's clock and the planner's stamps
     mech, act, traj = setup
     now = [0]
     ex = PlanExecutor(mech, act, 'discrete', clock=lambda: now[0])
@@ -136,8 +138,8 @@ def test_a_reconfiguration_starts_with_the_first_tick_after_the_planning(setup):
     cmds = []
     for i in range(100):
         stamp = i * 2_000_000
-        now[0] = stamp + lag                         # read by the executor after planning
-        cmd = ex.on_clock(stamp, 0.0, 0, 0.0, 'waiting_at_vertex 0')
+        now[0] = stamp + offset + lag                # read by the executor after planning
+        cmd = ex.on_clock(stamp, 0.0, 0, 0.0, 'waiting_at_vertex 0', stamp + offset)
         cmds.append((stamp, cmd.delta, cmd.velocity))
         if i == 0:
             assert ex.phase == 'reconfiguring' and ex.move_not_before == lag

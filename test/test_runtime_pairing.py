@@ -193,3 +193,31 @@ def test_any_lag_pattern_of_a_limited_stream_publishes_within_the_rate(deliverie
     if len(out) > 1:
         assert np.all(np.abs(np.diff(deltas)) <= rate * np.diff(stamps) * (1 + 1e-9) + 1e-12)
     assert deltas == sorted(deltas) and all(d in manager for d in deltas)
+
+
+def test_a_lagging_pose_stream_finds_every_delta_kept_for_it():
+    """Poses 40 ticks late, then in a burst (delta at 2.4 m/s): each with its own delta."""
+    p = SetpointPairing(max_wait_ns=50 * MS, max_rate=3.0, max_dt=0.1)
+    out = []
+    for k in range(20):
+        out += p.on_delta(2.4e-3 * k, 2.4, k * MS)
+        out += p.on_pose(pose(k), k * MS)
+    for k in range(20, 60):
+        out += p.on_delta(2.4e-3 * k, 2.4, k * MS)  # ahead of their poses
+    for k in range(20, 60):
+        out += p.on_pose(pose(k), k * MS)
+    for k in range(60, 80):
+        out += p.on_delta(2.4e-3 * k, 2.4, k * MS)
+        out += p.on_pose(pose(k), k * MS)
+    assert [(x.stamp_ns, x.delta) for x in out] == [(k * MS, 2.4e-3 * k) for k in range(80)]
+    assert p.dropped == 0 and p.behind == 0.0
+
+
+def test_out_of_order_delta_setpoints_ahead_of_the_poses_are_dropped_and_counted():
+    p = SetpointPairing()
+    p.on_delta(0.0, 0.0, 0)
+    p.on_pose(pose(0), 0)
+    p.on_delta(0.002, 1.0, 2 * MS)
+    p.on_delta(0.001, 1.0, MS)                       # older than one already kept
+    assert p.dropped == 1
+    assert [x.delta for x in p.on_pose(pose(2), 2 * MS)] == [0.002]

@@ -212,6 +212,7 @@ class Kinematics(ParamNode):
             'last_refusal': self.last_refusal,
             'delta_behind_m': self.pairing.behind,
             'delta_behind_setpoints': self.pairing.behind_pairs,
+            'delta_dropped_setpoints': self.pairing.dropped,
             'abs_det_a': abs(r.det_a) if r else math.nan,
             'min_abs_det_a': self.min_det,
             'gamma_m': r.gamma if r else math.nan,

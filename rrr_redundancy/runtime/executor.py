@@ -11,10 +11,11 @@ Protocol (see docs/nodes.md): the planner waits at every vertex k that is not gr
   (k = 0) or a strategy change is pending (the change takes effect there), with the
   commanded delta as the current one. A reconfiguration of the plan at k is commanded as the
   time-optimal rest-to-rest move, sampled at the stamps of the planner's clock ticks (the pose
-  is held exactly meanwhile) from the first tick stamped after the plan was ready (``clock``;
-  the ticks queued during the planning hold delta at rest); then the executor waits until
-  the measured delta has settled within ``settle_tol`` (and ``settle_vel_tol``) on
-  ``settle_count`` consecutive measurements, and only then asks to grant vertex k.
+  is held exactly meanwhile) from the first tick stamped after the plan was ready (``clock``
+  measures the planning time; the ticks queued meanwhile hold delta at rest); then the
+  executor waits until the measured delta has settled within ``settle_tol`` (and
+  ``settle_vel_tol``) on ``settle_count`` consecutive measurements, and only then asks to
+  grant vertex k.
 * While segment k runs, the delta of a continuous plan is commanded at every clock tick from
   the plan's profile at the tick's motion time (times the clock's rate for the velocity). If
   segment k + 1 starts without a reconfiguration, vertex k + 1 is granted in advance, so the
@@ -121,7 +122,7 @@ class PlanExecutor:
         self.move: Optional[RestToRestMove] = None
         self.move_t0: Optional[int] = None
         self.move_not_before: Optional[int] = None  # the move starts at a tick stamped later
-        self.clock = clock                        # now (ns), the stamps' time base, or None
+        self.clock = clock                        # now (ns) of the receipt times, or None
         self.settled_n = 0
         self.settle_t0: Optional[int] = None
         self.last_stamp: Optional[int] = None
@@ -387,14 +388,18 @@ class PlanExecutor:
         """
         Command the rest-to-rest move of delta from the commanded value to ``end`` (m).
 
-        The move starts at the first clock tick stamped at or after now (``clock``, read after
-        the planning): the ticks queued meanwhile are answered with delta at rest, so delta
-        never starts moving with setpoints that are already late (the kinematics node would
-        see them arrive in a burst, faster than the move).
+        The move starts at the first clock tick stamped at or after the last tick's stamp plus
+        the time since its receipt (``clock``, read after the planning: the planning time, in
+        the stamps' time base whatever the offset between the two clocks): the ticks queued
+        meanwhile are answered with delta at rest, so delta never starts moving with
+        setpoints that are already late (the kinematics node would see them arrive in a
+        burst, faster than the move).
         """
         self.move = self.actuator.move(self.delta_cmd, end)
         self.move_t0 = None
-        self.move_not_before = self.clock() if self.clock is not None else None
+        self.move_not_before = None
+        if self.clock is not None and self.last_stamp is not None and self.clock_ns is not None:
+            self.move_not_before = self.last_stamp + max(self.clock() - self.clock_ns, 0)
         self.phase = 'reconfiguring'
 
     def _settling(self, now_ns: Optional[int]):
@@ -429,11 +434,11 @@ class PlanExecutor:
         ``state`` is the planner's state at the tick: a change is taken as a state event first
         (the tick may arrive before the state message).
         """
-        if state is not None and state != self.planner_state:
-            self.on_planner_state(state, stamp_ns)
         self.last_stamp = stamp_ns
         self.clock_ns = stamp_ns if receipt_ns is None else receipt_ns
         self.t_motion = t_motion
+        if state is not None and state != self.planner_state:
+            self.on_planner_state(state, stamp_ns)
         if self.measured is None:
             return None                       # the actual delta is not known yet
         cmd = None

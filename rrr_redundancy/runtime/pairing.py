@@ -21,8 +21,9 @@ After the manager lagged (its delta setpoints came late, or the waiting poses we
 without them) the published delta is behind the manager's, and the late setpoints arrive in
 a burst. With ``max_rate`` (m/s, the delta velocity limit of the step gate) the delta of a
 pair then catches up **through the manager's own delta setpoints, in order**: it skips ahead
-to the newest one within ``max_rate dt`` of the last pair's delta (``dt`` the stamp
-difference, capped at ``max_dt``), and at least to the next one. So a burst of late delta
+through them while they stay within ``max_rate dt`` of the last pair's delta (``dt`` the
+stamp difference, capped at ``max_dt``), and at least to the next one; the pair carries that
+setpoint's delta and velocity. So a burst of late delta
 setpoints never makes delta jump (the published deltas are a subsequence of the manager's,
 as fast as the velocity limit allows; while the manager's delta moves faster than half the
 limit the lag stays until it slows down, at the latest at the end of its move), while a
@@ -41,10 +42,11 @@ from __future__ import annotations
 
 import collections
 import math
-from typing import Deque, Dict, List, NamedTuple, Optional, Tuple
+from typing import Deque, List, NamedTuple, Optional, Tuple
 
-#: delta setpoints kept ahead of their pose setpoint (a few ticks are plenty)
-MAX_EARLY = 16
+#: delta setpoints kept ahead of their pose setpoint (1 s of a 1 kHz stream: a pose stream
+#: lagging more than that is refused as too old by the kinematics' max_stamp_age anyway)
+MAX_EARLY = 1000
 #: delta setpoints kept for a catch-up after a lag (2 s of a 1 kHz stream)
 MAX_TRAIL = 2000
 
@@ -76,12 +78,16 @@ class SetpointPairing:
         self.max_dt = float(max_dt)
         self.delta: Optional[Tuple[float, float]] = None   # latest (delta, velocity)
         # the delta setpoints taken since the one of the last pair, in order (catch-up)
-        self.trail: Deque[Tuple[float, float]] = collections.deque(maxlen=MAX_TRAIL)
-        self.out: Optional[Tuple[int, float, float]] = None   # last pair: stamp, delta, vel
+        self.trail: Deque[Tuple[float, float]] = collections.deque()
+        # the last pair handed to the gate (published or refused: the catch-up follows the
+        # manager's stream, the gate judges every pair): stamp, delta, velocity
+        self.out: Optional[Tuple[int, float, float]] = None
+        self.dropped = 0         # delta setpoints dropped: out of order, or beyond the buffers
         self.behind = 0.0        # how far (m) the last pair's delta was behind the latest
         self.behind_pairs = 0    # pairs whose delta was on the way to the latest
         self.pending: Deque[Tuple[Tuple[float, float, float], int]] = collections.deque()
-        self.early: Dict[int, Tuple[float, float]] = {}
+        # delta setpoints ahead of their pose setpoint, in stamp order: (stamp, (delta, vel))
+        self.early: Deque[Tuple[int, Tuple[float, float]]] = collections.deque()
         self.pose_stamps: List[int] = []                   # the last two pose stamps
         self.recent: Deque[int] = collections.deque()      # pose stamps within max_wait
         self.answered = 0        # consecutive pose stamps the manager answered
@@ -104,6 +110,9 @@ class SetpointPairing:
     def _take(self, delta: Tuple[float, float]):
         """Make ``delta`` (delta m, velocity m/s) the latest delta setpoint."""
         self.delta = delta
+        if len(self.trail) >= MAX_TRAIL:
+            self.trail.popleft()
+            self.dropped += 1
         self.trail.append(delta)
 
     def _catch_up(self, stamp: int) -> Tuple[float, float]:
@@ -144,12 +153,11 @@ class SetpointPairing:
         self.recent.append(stamp_ns)
         while self.recent and stamp_ns - self.recent[0] > self.max_wait_ns:
             self.recent.popleft()
-        older = sorted(s for s in self.early if s < stamp_ns)
-        for s in older:                        # deltas for poses that never came: the
-            self._take(self.early.pop(s))      # newest is the latest delta
-        if stamp_ns in self.early:
+        while self.early and self.early[0][0] < stamp_ns:   # deltas for poses that never
+            self._take(self.early.popleft()[1])              # came: in order, the newest last
+        if self.early and self.early[0][0] == stamp_ns:
             out += self._release()
-            self._take(self.early.pop(stamp_ns))
+            self._take(self.early.popleft()[1])
             self.answered += 1
             out += self._pair(pose, stamp_ns, self.delta)
         elif (self.streaming and self.moving) or self.pending:   # wait for its delta
@@ -167,9 +175,11 @@ class SetpointPairing:
             self._take((delta, velocity))
             self.answered += 1
             return out + self._pair(*self.pending.popleft(), self.delta)
-        if not self.pose_stamps or stamp_ns > self.pose_stamps[-1]:
-            if len(self.early) < MAX_EARLY:    # ahead of its pose setpoint
-                self.early[stamp_ns] = (delta, velocity)
+        if not self.pose_stamps or stamp_ns > self.pose_stamps[-1]:   # ahead of its pose
+            if (self.early and stamp_ns <= self.early[-1][0]) or len(self.early) >= MAX_EARLY:
+                self.dropped += 1              # out of order (the manager's is not), or 1 s
+                return []                      # ahead of the poses (too old when they come)
+            self.early.append((stamp_ns, (delta, velocity)))
             return []
         self._take((delta, velocity))          # for a pose already sent: the next one's
         if stamp_ns == self.pose_stamps[-1]:
