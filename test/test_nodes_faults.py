@@ -224,3 +224,36 @@ def test_manager_restarted_mid_run(suite):
     assert _still(session.mon.rec.setpoints, t0) <= 1e-12
     _finish_after_reset(session, group)
     assert _audit(session) == []
+
+
+def test_manager_stalled_at_the_start_holds_then_resumes(suite):
+    """
+    The manager stops (SIGSTOP) for 0.8 s just as a run starts, then goes on.
+
+    The planner holds when the heartbeat stops; the manager comes back showing the state it
+    had (done or idle: it has not seen the start yet), then plans and reconfigures: the
+    planner resumes when the heartbeat shows it executing the run, and the run completes
+    (a manager that was only late is not a fault).
+    """
+    import os
+    import signal
+    session, group = suite
+    _start_and_wait_for(session, 'done')                    # a first run: the manager is done
+    pid = group.procs[group.names.index('redundancy_manager')].pid
+    os.kill(pid, signal.SIGSTOP)
+    try:
+        session.mon.rec.clear()
+        ok, msg = session.start()
+        assert ok, msg
+        session.spin_for(0.8)                               # > manager_timeout (0.5 s)
+    finally:
+        os.kill(pid, signal.SIGCONT)
+    try:
+        session.spin_until(lambda: session.mon.planner_state == 'done', 30.0,
+                           'the run to complete after the stall')
+    except TimeoutError as exc:
+        raise AssertionError(f'{exc}\n{group.tail(20)}') from None
+    log = group.logs['trajectory_planner'].read_text(encoding='utf-8')
+    assert 'no /redundancy_manager/state' in log and 'hold' in log, group.tail(20)
+    assert not _manager(session).startswith('fault'), _manager(session)
+    assert _audit(session) == []

@@ -182,8 +182,10 @@ class TrajectoryPlanner(ParamNode):
         Edge-triggered: once per episode, so that an explicit resume (the manager's reset,
         or an operator's ~/hold false) is not overridden while the fault state still shows.
         A hold for a silent manager is resumed when its heartbeat comes back executing the
-        run (moving, reconfiguring, settling); a restarted manager shows idle, then a fault
-        (it started during a run), and is never resumed this way.
+        run (moving, reconfiguring, settling); while it comes back showing idle or done (it
+        was busy, e.g. planning the start, and has not seen the run yet) the hold waits for
+        that. If it comes back in a fault (a restarted manager faults when it finds the
+        planner in a run), the episode becomes the fault's: only its reset resumes.
         """
         core = self.core
         now = self.now_ns()
@@ -192,17 +194,21 @@ class TrajectoryPlanner(ParamNode):
             why = f'no /redundancy_manager/state for {self.manager_dog.age(now):.3f} s'
         elif self.manager_state.startswith('fault'):
             why = f'the redundancy manager is in {self.manager_state.split(" |")[0]}'
+        silent = self.manager_hold.startswith('no /redundancy')
         if not why:
             running = self.manager_state.split(' ')[0] in ('moving', 'reconfiguring',
                                                            'settling')
-            if self.manager_held and self.manager_hold.startswith('no /redundancy') and \
-                    core.held and running:
+            if self.manager_held and silent and core.held:
+                if not running:
+                    return                   # back, but not executing the run yet: wait
                 _, text = core.hold(False)       # it was only late, not in fault: go on
                 self.get_logger().warning(f'the redundancy manager is back ('
                                           f'{self.manager_state.split(" strategy=")[0]}): '
                                           f'resume ({text})')
             self.manager_hold, self.manager_held = '', False
             return
+        if silent and not why.startswith('no /redundancy'):
+            self.manager_hold = why           # back in a fault: its reset resumes, not us
         if self.manager_hold:
             return                    # this episode is handled (held, or already held)
         self.manager_hold = why

@@ -1,0 +1,61 @@
+"""
+The planner's watch on the redundancy manager's heartbeat (``check_manager``), event by event.
+
+The planner node is created in this process on the real rclpy (no spinning): the heartbeat
+messages are given to its subscription callback, its watchdog is aged by hand. The cases are
+those of a loaded machine, where a process can stall for longer than ``manager_timeout``.
+"""
+
+import pytest
+from std_msgs.msg import String
+
+STRATEGY = ' strategy=discrete'
+
+
+@pytest.fixture
+def planner(ros_context):
+    from rrr_redundancy.nodes.trajectory_planner import TrajectoryPlanner
+    node = TrajectoryPlanner(context=ros_context)
+    try:
+        yield node
+    finally:
+        node.destroy_node()
+
+
+def _heartbeat(node, state):
+    node.on_manager_state(String(data=state + STRATEGY))
+    node.check_manager()
+
+
+def _silent(node, seconds=0.6):
+    node.manager_dog.last = node.now_ns() - int(seconds * 1e9)
+    node.check_manager()
+
+
+def test_a_late_manager_that_comes_back_before_seeing_the_start_is_waited_for(planner):
+    # the manager was busy (planning) when the run started: it falls silent, comes back
+    # still showing the previous run's end, then reconfigures: only then the planner resumes
+    _heartbeat(planner, 'done')
+    assert planner.core.start()[0]
+    _silent(planner)
+    assert planner.core.held
+    _heartbeat(planner, 'done')
+    assert planner.core.held                       # not executing the run yet: still held
+    _heartbeat(planner, 'reconfiguring 0')
+    assert not planner.core.held                   # it executes the run: resumed
+
+
+def test_a_manager_back_in_a_fault_is_resumed_only_by_its_reset(planner):
+    # a restarted manager shows idle, then faults (it started during a run); its recovery
+    # (reset) reconfigures before it resumes the planner itself: the planner must not
+    _heartbeat(planner, 'idle')
+    assert planner.core.start()[0]
+    _silent(planner)
+    assert planner.core.held
+    _heartbeat(planner, 'idle')
+    assert planner.core.held
+    _heartbeat(planner, 'fault the manager started during a run (planner held 0); reset to '
+                        'recover |')
+    assert planner.core.held
+    _heartbeat(planner, 'reconfiguring 0')         # the reset's move at the held pose
+    assert planner.core.held
