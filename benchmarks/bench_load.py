@@ -45,21 +45,18 @@ def main(argv=None):
     args = p.parse_args(argv)
     local_ros_environment('bench-load-log-')
 
-    from diagnostic_msgs.msg import DiagnosticArray
+    from bench_monitor import LeanMonitor
     from geometry_msgs.msg import PoseStamped
     import rclpy
-    from rclpy.experimental import EventsExecutor
     from sensor_msgs.msg import JointState
-    from std_msgs.msg import String
     from std_srvs.srv import Trigger
 
     from rrr_redundancy.config import config_file
     from rrr_redundancy.mechanism import Mechanism
-    from rrr_redundancy.nodes.common import LATCHED_QOS
     from rrr_redundancy.nodes.monitor import RECORD_QOS
     from rrr_redundancy.runtime.audit import audit_commands
     from rrr_redundancy.runtime.gates import JOINT_NAMES
-    from rrr_redundancy.runtime.messages import joint_values, planar, status_values, to_ns
+    from rrr_redundancy.runtime.messages import joint_values, planar, to_ns
     from rrr_redundancy.trajectories import load_trajectories
 
     traj = load_trajectories(config_file('trajectories.yaml'), phi=0.0)['t_I']
@@ -70,15 +67,14 @@ def main(argv=None):
               'kinematics': {}, 'redundancy_manager': {'strategy': args.strategy},
               'trajectory_planner': {'rate_hz': args.rate}}
     rclpy.init()
-    node = executor = None
+    mon = None
     windows, audit, refused, behind, runs = [], [], None, None, 0
     try:
         for n in NODES[::-1]:
             group.start(n, params[n])
-        node = rclpy.create_node('bench_load')
-        executor = EventsExecutor()
-        executor.add_node(node)
-        st = {'planner': None, 'diag': {}, 'poses': {}, 'acts': {}, 'cmds': []}
+        mon = LeanMonitor('bench_load', group)
+        node, spin_until = mon.node, mon.spin_until
+        st = {'poses': {}, 'acts': {}, 'cmds': []}
 
         def on_pose(msg):
             st['poses'][to_ns(msg.header.stamp)] = planar(msg.pose)
@@ -88,37 +84,22 @@ def main(argv=None):
             st['acts'].setdefault(stamp, time.time_ns())
             v = joint_values(msg, JOINT_NAMES)
             st['cmds'].append((stamp, *[v[n][0] if v else math.nan for n in JOINT_NAMES]))
-
-        def on_diag(msg):
-            for s in msg.status:
-                st['diag'][s.name] = status_values(s)
         node.create_subscription(PoseStamped, '/ee_pose_setpoint', on_pose, RECORD_QOS)
         node.create_subscription(JointState, '/actuator_setpoints', on_act, RECORD_QOS)
-        node.create_subscription(String, '/trajectory_planner/state',
-                                 lambda m: st.__setitem__('planner', m.data), LATCHED_QOS)
-        node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 50)
         start = node.create_client(Trigger, '/trajectory_planner/start')
 
-        def spin_until(pred, timeout, what):
-            deadline = time.monotonic() + timeout
-            while not pred():
-                if time.monotonic() > deadline:
-                    raise TimeoutError(f'{what}\n{group.tail()}')
-                executor.spin_once(timeout_sec=0.01)
-            group.check_alive()
-
-        spin_until(lambda: st['planner'] is not None and 'kinematics' in st['diag'] and
+        spin_until(lambda: mon.planner is not None and 'kinematics' in mon.diag and
                    start.service_is_ready() and len(st['acts']) > 100, 60.0,
                    'the suite and its actuator setpoints')
         pids = dict(zip(group.names, (pr.pid for pr in group.procs)))
         mech = Mechanism.from_yaml(config_file('mechanism.yaml'))
         t_warm = time.monotonic() + args.warmup
         while time.monotonic() < t_warm:             # the same load, not counted
-            if st['planner'] in ('idle', 'done'):
+            if mon.planner in ('idle', 'done'):
                 fut = start.call_async(Trigger.Request())
                 spin_until(fut.done, 10.0, 'start')
-                spin_until(lambda: st['planner'] not in ('idle', 'done'), 10.0, 'running')
-            executor.spin_once(timeout_sec=0.01)
+                spin_until(lambda: mon.planner not in ('idle', 'done'), 10.0, 'running')
+            mon.spin_once()
         kept_cmds, kept_poses = [], []
         win = {'lat': [], 'lost': 0, 'poses': 0}
 
@@ -155,15 +136,15 @@ def main(argv=None):
         last_start = time.monotonic()
         while time.monotonic() < t_end:
             if time.monotonic() - last_start > 30.0:
-                raise RuntimeError(f'no run completed for 30 s: planner {st["planner"]!r}\n'
+                raise RuntimeError(f'no run completed for 30 s: planner {mon.planner!r}\n'
                                    f'{group.tail()}')
-            if st['planner'] in ('idle', 'done'):
+            if mon.planner in ('idle', 'done'):
                 fut = start.call_async(Trigger.Request())
                 spin_until(fut.done, 10.0, 'start')
                 runs += 1
                 last_start = time.monotonic()
-                spin_until(lambda: st['planner'] not in ('idle', 'done'), 10.0, 'running')
-            executor.spin_once(timeout_sec=0.01)
+                spin_until(lambda: mon.planner not in ('idle', 'done'), 10.0, 'running')
+            mon.spin_once()
             now = time.monotonic()
             # a pose setpoint older than 1 s must have its actuator setpoint; settled every
             # second in small batches (a whole window at once stalls this monitor for a few
@@ -176,7 +157,7 @@ def main(argv=None):
             if now >= t_end:                          # the last second's setpoints: one more
                 t_wait = now + 1.0                    # second of the same load, then settle
                 while time.monotonic() < t_wait:
-                    executor.spin_once(timeout_sec=0.01)
+                    mon.spin_once()
                 mature(time.time_ns() - 1_000_000_000)
                 now = time.monotonic()
             wall = now - t_window
@@ -193,7 +174,7 @@ def main(argv=None):
             win = {'lat': [], 'lost': 0, 'poses': 0}
             cpu0, t_window = cpu1, now
             print(f'window {len(windows)}: {windows[-1]}', file=sys.stderr, flush=True)
-        kin = st['diag'].get('kinematics', {})
+        kin = mon.diag.get('kinematics', {})
         refused, behind = (int(float(kin[k])) if kin.get(k) not in (None, '') else None
                            for k in ('refused', 'delta_behind_setpoints'))
         cmds = np.concatenate(kept_cmds) if kept_cmds else np.zeros((0, 5))
@@ -208,10 +189,8 @@ def main(argv=None):
         print(f'audit of {len(cmds)} actuator setpoints: {time.monotonic() - t0:.1f} s',
               file=sys.stderr)
     finally:
-        if executor is not None:
-            executor.shutdown()
-        if node is not None:
-            node.destroy_node()
+        if mon is not None:
+            mon.close()
         rclpy.try_shutdown()
         group.stop()
         group.cleanup_shm()           # this process's own segments, unmapped by now

@@ -42,20 +42,17 @@ def main(argv=None):
     args = p.parse_args(argv)
     local_ros_environment('bench-nodes-log-')
 
-    from diagnostic_msgs.msg import DiagnosticArray
+    from bench_monitor import LeanMonitor
     from geometry_msgs.msg import PoseStamped
     from rcl_interfaces.srv import SetParameters
     import rclpy
-    from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
     from sensor_msgs.msg import JointState
-    from std_msgs.msg import String
     from std_srvs.srv import Trigger
 
     from rrr_redundancy.config import config_file
-    from rrr_redundancy.nodes.common import LATCHED_QOS
     from rrr_redundancy.nodes.monitor import RECORD_QOS
-    from rrr_redundancy.runtime.messages import status_values, to_ns
+    from rrr_redundancy.runtime.messages import to_ns
     from rrr_redundancy.trajectories import load_trajectories
 
     traj = load_trajectories(config_file('trajectories.yaml'), phi=0.0,
@@ -69,14 +66,13 @@ def main(argv=None):
               'trajectory_planner': {'rate_hz': args.rate, 'duration': args.duration}}
     rows = []
     rclpy.init()
-    node = executor = None
+    mon = None
     try:
         for n in names:
             group.start(n, params[n])
-        node = rclpy.create_node('bench_nodes')
-        executor = EventsExecutor()         # the lean monitor: ~12 % of a core at 2 kHz
-        executor.add_node(node)
-        st = {'planner': None, 'diag': {}, 'rec': False, 'poses': [], 'acts': {}}
+        mon = LeanMonitor('bench_nodes', group)
+        node = mon.node
+        st = {'rec': False, 'poses': [], 'acts': {}}
 
         def on_pose(msg):
             if st['rec']:
@@ -85,41 +81,21 @@ def main(argv=None):
         def on_act(msg):
             if st['rec']:
                 st['acts'].setdefault(to_ns(msg.header.stamp), time.time_ns())
-
-        def on_diag(msg):
-            for s in msg.status:
-                st['diag'][s.name] = status_values(s)
         if not args.no_monitor:
             node.create_subscription(PoseStamped, '/ee_pose_setpoint', on_pose, RECORD_QOS)
             node.create_subscription(JointState, '/actuator_setpoints', on_act, RECORD_QOS)
-        node.create_subscription(String, '/trajectory_planner/state',
-                                 lambda m: st.__setitem__('planner', m.data), LATCHED_QOS)
-        node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 50)
         start = node.create_client(Trigger, '/trajectory_planner/start')
         reset = node.create_client(Trigger, '/mock_driver/reset_statistics')
         setp = node.create_client(SetParameters, '/redundancy_manager/set_parameters')
-
-        def spin_until(pred, timeout, what):
-            deadline = time.monotonic() + timeout
-            while not pred():
-                if time.monotonic() > deadline:
-                    raise TimeoutError(what)
-                executor.spin_once(timeout_sec=0.01)
-
-        def call(client, req):
-            spin_until(client.service_is_ready, 30.0, 'service')
-            fut = client.call_async(req)
-            spin_until(fut.done, 10.0, 'service answer')
-            return fut.result()
-
-        spin_until(lambda: st['planner'] is not None and 'mock_driver' in st['diag'], 30.0,
+        spin_until, call = mon.spin_until, mon.call
+        spin_until(lambda: mon.planner is not None and 'mock_driver' in mon.diag, 30.0,
                    'the suite')
         pids = dict(zip(group.names, (pr.pid for pr in group.procs)))
         for strategy in args.strategies:
             req = SetParameters.Request()
             req.parameters = [Parameter('strategy', value=strategy).to_parameter_msg()]
             assert call(setp, req).results[0].successful
-            spin_until(lambda: st['planner'].split()[0] in ('idle', 'done'), 30.0, 'idle')
+            spin_until(lambda: mon.planner.split()[0] in ('idle', 'done'), 30.0, 'idle')
             deadline = time.monotonic() + 1.0
             spin_until(lambda: time.monotonic() > deadline, 2.0, 'settle')
             call(reset, Trigger.Request())
@@ -129,28 +105,26 @@ def main(argv=None):
             cpu0 = {n: cpu_seconds(pid) for n, pid in pids.items()}
             t0 = time.monotonic()
             assert call(start, Trigger.Request()).success
-            spin_until(lambda: st['planner'].startswith('running'), 30.0, 'running')
-            spin_until(lambda: st['planner'] == 'done', 60.0, 'done')
+            spin_until(lambda: mon.planner.startswith('running'), 30.0, 'running')
+            spin_until(lambda: mon.planner == 'done', 60.0, 'done')
             wall = time.monotonic() - t0
             cpu = {n: 100.0 * (cpu_seconds(pid) - cpu0[n]) / wall for n, pid in pids.items()}
             deadline = time.monotonic() + 0.3
             spin_until(lambda: time.monotonic() > deadline, 2.0, 'tail')
             st['rec'] = False
             n_poses = len(st['poses'])
-            st['diag'].pop('mock_driver', None)
-            spin_until(lambda: 'mock_driver' in st['diag'], 5.0, 'mock diagnostics')
-            md = st['diag']['mock_driver']
+            mon.diag.pop('mock_driver', None)
+            spin_until(lambda: 'mock_driver' in mon.diag, 5.0, 'mock diagnostics')
+            md = mon.diag['mock_driver']
             lat = np.array([(st['acts'][s] - s) * 1e-6 for s in st['poses'] if s in st['acts']])
-            mon = (n_poses - len(lat), np.percentile(lat, 50), np.percentile(lat, 99)) \
+            at_monitor = (n_poses - len(lat), np.percentile(lat, 50), np.percentile(lat, 99)) \
                 if len(lat) else None
-            rows.append((strategy, n_poses, int(md['command_stamps']), mon,
+            rows.append((strategy, n_poses, int(md['command_stamps']), at_monitor,
                          float(md['latency_ms_p50']), float(md['latency_ms_p99']),
                          float(md['latency_ms_max']), cpu, wall))
     finally:
-        if executor is not None:
-            executor.shutdown()
-        if node is not None:
-            node.destroy_node()
+        if mon is not None:
+            mon.close()
         rclpy.try_shutdown()
         group.stop()
         group.cleanup_shm()           # this process's own segments, unmapped by now
@@ -161,10 +135,11 @@ def main(argv=None):
           'latency at mock p50 / p99 / max [ms] | at monitor p50 / p99 [ms] | '
           'CPU planner / manager / kinematics / mock [% of a core] | run [s] |')
     print('|---|---:|---:|---:|---|---|---|---:|')
-    for s, n, stamps, mon, p50, p99, mx, cpu, wall in rows:
+    for s, n, stamps, at_monitor, p50, p99, mx, cpu, wall in rows:
         c = ' / '.join(f'{cpu[k]:.0f}' for k in (
             'trajectory_planner', 'redundancy_manager', 'kinematics', 'mock_driver'))
-        lost, at_mon = (f'{mon[0]}', f'{mon[1]:.3f} / {mon[2]:.3f}') if mon else ('-', '-')
+        lost, at_mon = (f'{at_monitor[0]}', f'{at_monitor[1]:.3f} / {at_monitor[2]:.3f}') \
+            if at_monitor else ('-', '-')
         print(f'| {s} | {n or "-"} | {stamps} | {lost} | {p50:.3f} / {p99:.3f} / {mx:.3f} | '
               f'{at_mon} | {c} | {wall:.2f} |')
     print('\ncommand stamps at mock_driver count from the reset before the start to the end of '
