@@ -191,6 +191,10 @@ def test_stuck_delta_times_out_and_holds(suite):
 def test_dropped_or_delayed_commands_make_no_jump(suite, fault):
     from rrr_redundancy.runtime.mock import RESOLUTION
     session, group = suite
+    # a first run: the mock driver puts its actuators at the first command it receives (a
+    # documented start-up teleport, not a motion); on a loaded machine that first command
+    # can come after the vertex-0 reconfiguration, and the teleport is not what this checks
+    _start_and_wait_for(session, 'done')
     _start_and_wait_for(session, 'running 1')
     assert session.set_parameters('mock_driver', fault) == [(True, '')]
     session.spin_for(0.2)
