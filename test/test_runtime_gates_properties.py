@@ -121,23 +121,23 @@ def test_the_kinematics_path_publishes_only_what_the_audit_passes(seq):
     pose, delta, stamp = np.array(CENTRE), 0.0, 10_000_000_000
     published, poses = [], {}
 
-    def solve(pairs):
-        for pr in pairs:
-            res = gate.solve(pr.pose, pr.delta, pr.stamp_ns)
-            if res.ok:
-                published.append((pr.stamp_ns, *res.theta, pr.delta))
-                poses[pr.stamp_ns] = tuple(pr.pose)
+    def judge(pr):
+        res = gate.solve(pr.pose, pr.delta, pr.stamp_ns)
+        if res.ok:
+            published.append((pr.stamp_ns, *res.theta, pr.delta))
+            poses[pr.stamp_ns] = tuple(pr.pose)
+        return res.ok
 
     pairing.on_delta(0.0, 0.0, stamp)
     for (mode, p, d, step), send_delta, offset, moving in seq:
         stamp += step
         cand = np.array(p, dtype=float) if mode == 'abs' else pose + p
         if not pairing.is_stale(stamp):
-            solve(pairing.on_pose(tuple(float(v) for v in cand), stamp))
+            pairing.on_pose(tuple(float(v) for v in cand), stamp, judge)
             pose = cand if np.all(np.isfinite(cand)) else pose
         if send_delta:
             dd = float(d) if mode == 'abs' else delta + d
-            solve(pairing.on_delta(dd, 1.0 if moving else 0.0, stamp + offset * 1_000_000))
+            pairing.on_delta(dd, 1.0 if moving else 0.0, stamp + offset * 1_000_000, judge)
             delta = dd if math.isfinite(dd) else delta
     assert [c[0] for c in published] == sorted({c[0] for c in published})
     assert audit_commands(published, MECH, 2e-3, LIMITS, V_MAX, SLACK, 0.1, poses=poses) == []

@@ -1,7 +1,10 @@
 """Pairing of pose and delta setpoints in the kinematics node (pure logic, no ROS)."""
 
+import random
+
 from hypothesis import given, settings, strategies as st
 import numpy as np
+import pytest
 
 from rrr_redundancy.runtime.pairing import SetpointPairing
 
@@ -142,7 +145,7 @@ def test_a_manager_late_from_the_start_delays_delta_without_a_jump():
 
 
 def test_after_a_lag_delta_catches_up_through_the_managers_setpoints():
-    """A manager 30 ticks late, then a burst: no step above max_rate dt, in the stream's order."""
+    """A manager 30 ticks late, then a burst: no step above max_rate dt, along the stream."""
     rate = 2.0                                       # m/s: 2 mm per 1 ms tick
     p = SetpointPairing(max_wait_ns=20 * MS, max_rate=rate)
     manager = [0.8e-3 * min(k, 120) for k in range(200)]   # 0.8 m/s, then at rest
@@ -157,8 +160,8 @@ def test_after_a_lag_delta_catches_up_through_the_managers_setpoints():
     deltas = [x.delta for x in out]
     steps = np.diff(deltas) / np.diff([x.stamp_ns * 1e-9 for x in out])
     assert np.all(np.abs(steps) <= rate * (1 + 1e-9))
-    assert all(d in manager for d in deltas)          # the manager's own setpoints, in order
-    assert deltas == sorted(deltas)
+    assert deltas == sorted(deltas)                  # along the manager's, never ahead
+    assert all(x.delta <= manager[x.stamp_ns // MS] + 1e-15 for x in out)
     assert out[-1].delta == manager[199] and p.behind == 0.0 and p.behind_pairs > 0
 
 
@@ -192,7 +195,8 @@ def test_any_lag_pattern_of_a_limited_stream_publishes_within_the_rate(deliverie
     assert stamps == sorted(set(stamps))
     if len(out) > 1:
         assert np.all(np.abs(np.diff(deltas)) <= rate * np.diff(stamps) * (1 + 1e-9) + 1e-12)
-    assert deltas == sorted(deltas) and all(d in manager for d in deltas)
+    assert deltas == sorted(deltas)                  # along the manager's, never ahead
+    assert all(0.0 <= x.delta <= manager[x.stamp_ns // MS] + 1e-15 for x in out)
 
 
 def test_a_lagging_pose_stream_finds_every_delta_kept_for_it():
@@ -221,3 +225,93 @@ def test_out_of_order_delta_setpoints_ahead_of_the_poses_are_dropped_and_counted
     p.on_delta(0.001, 1.0, MS)                       # older than one already kept
     assert p.dropped == 1
     assert [x.delta for x in p.on_pose(pose(2), 2 * MS)] == [0.002]
+
+
+def test_a_gap_in_the_managers_stream_is_crossed_at_the_rate_limit():
+    """Lagging 20 ticks when the ticks skip 40 ms (delta 2.4 m/s): no step above the limit."""
+    rate = 3.0
+    p = SetpointPairing(max_wait_ns=5 * MS, max_rate=rate, max_dt=0.1)
+    ticks = list(range(0, 30)) + list(range(70, 200))          # the planner skipped 40 ms
+    manager = {k: 2.4e-3 * k for k in ticks}
+    out = []
+    for i, k in enumerate(ticks):
+        out += p.on_pose(pose(k), k * MS)
+        if i == 10:                                            # silent for 20 ticks, then all
+            continue
+        for j in (ticks[i - 20:i + 1] if i == 30 else [] if 10 < i < 30 else [k]):
+            out += p.on_delta(manager[j], 2.4, j * MS)
+    stamps = np.array([x.stamp_ns * 1e-9 for x in out])
+    deltas = np.array([x.delta for x in out])
+    assert np.all(np.abs(np.diff(deltas)) <= rate * np.diff(stamps) * (1 + 1e-9) + 1e-12)
+    assert np.all(np.diff(deltas) >= 0.0)
+    assert all(x.delta <= manager[x.stamp_ns // MS] + 1e-15 for x in out)
+    assert p.behind_pairs > 0
+
+
+def test_a_refused_pair_moves_nothing():
+    """The catch-up goes on from the last pair the judge accepted, not from a refused one."""
+    p = SetpointPairing(max_wait_ns=5 * MS, max_rate=1.0)
+    p.on_delta(0.0, 0.0, 0)
+    p.on_pose(pose(0), 0)
+    for j in range(1, 6):
+        p.on_delta(1e-3 * j, 1.0, j * MS)           # 1 m/s for 5 ms, nothing paired yet
+    refused = p.on_pose(pose(6), 6 * MS, judge=lambda pair: False)
+    assert [x.delta for x in refused] == [pytest.approx(5e-3)]
+    assert p.out == (0, 0.0, 0.0)                   # the reference is still the accepted one
+    again = p.on_pose(pose(7), 7 * MS, judge=lambda pair: True)
+    assert [x.delta for x in again] == [pytest.approx(5e-3)]
+    assert p.out[0] == 7 * MS
+
+
+def test_a_late_delta_setpoint_older_than_one_taken_is_dropped():
+    p = SetpointPairing()
+    p.on_delta(0.0, 0.0, 0)
+    p.on_pose(pose(5), 5 * MS)
+    p.on_delta(0.004, 1.0, 4 * MS)
+    p.on_delta(0.003, 1.0, 3 * MS)                   # older than the one just taken
+    assert p.dropped == 1 and p.delta == (0.004, 1.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_any_delivery_of_both_streams_with_refusals_stays_within_the_rate(seed):
+    """Ticks skipped, both streams delayed in bursts, poses lost, the judge refusing some."""
+    rng = random.Random(seed)
+    rate, n = 3.0, 400
+    p = SetpointPairing(max_wait_ns=20 * MS, max_rate=rate, max_dt=0.1)
+    stamps, t = [], 0
+    for _ in range(n):
+        t += MS * (1 if rng.random() > 0.05 else rng.randint(2, 60))
+        stamps.append(t)
+    manager, d, v, last = [], 0.0, 0.0, 0
+    for s in stamps:                                 # the manager's stream: within the rate
+        if rng.random() < 0.05:
+            v = rng.choice([0.0, rng.uniform(-rate, rate)])
+        d += v * (s - last) * 1e-9
+        manager.append((d, v))
+        last = s
+    events, tp, td = [], 0.0, 0.0
+    for k, s in enumerate(stamps):                   # in order per stream, random delays
+        tp = max(tp, s + rng.expovariate(1.0 / (MS * rng.choice([0.2, 0.2, 0.2, 30]))))
+        td = max(td, s + rng.expovariate(1.0 / (MS * rng.choice([0.5, 0.5, 0.5, 30]))))
+        events += [(tp, 0, k), (td, 1, k)]
+    accepted = []
+
+    def judge(pair):
+        if rng.random() < 0.1:
+            return False
+        accepted.append(pair)
+        return True
+
+    for _, kind, k in sorted(events):
+        if kind == 1:
+            p.on_delta(*manager[k], stamps[k], judge)
+        elif rng.random() > 0.05:                    # 5 % of the poses lost before
+            p.on_pose(pose(k), stamps[k], judge)
+    s = np.array([x.stamp_ns for x in accepted]) * 1e-9
+    dl = np.array([x.delta for x in accepted])
+    dt = np.minimum(np.diff(s), 0.1)
+    assert np.all(np.diff(s) > 0.0)
+    assert np.all(np.abs(np.diff(dl)) <= rate * dt * (1 + 1e-9) + 1e-12)
+    lo, hi = min(m[0] for m in manager), max(m[0] for m in manager)
+    assert np.all((dl >= lo - 1e-12) & (dl <= hi + 1e-12))

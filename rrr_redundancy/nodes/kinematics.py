@@ -9,8 +9,9 @@ driver holds the last safe one) and is reported on /diagnostics.
 Exactly one actuator setpoint per pose setpoint, with its stamp, in stamp order: while the
 manager streams delta (every tick), a pose setpoint waits for the delta setpoint of its
 stamp; otherwise it goes with the latest delta (:class:`rrr_redundancy.runtime.pairing.
-SetpointPairing`); after a lag of the manager, delta catches up through the manager's own
-delta setpoints within the delta velocity limit (``delta_behind_*`` on /diagnostics). A delta
+SetpointPairing`); after a lag of the manager, delta catches up along the manager's own
+delta setpoints within the delta velocity limit, from the last setpoint published
+(``delta_behind_*`` on /diagnostics). A delta
 setpoint alone publishes nothing: without pose setpoints (the planner is gone) the driver
 keeps the last setpoint and nothing is extrapolated.
 """
@@ -127,7 +128,7 @@ class Kinematics(ParamNode):
             self.refuse(f'/ee_pose_setpoint refused: {why}')
             return
         self.pose_dog.feed(now)
-        self.solve(self.pairing.on_pose(pose, stamp), now)
+        self.pairing.on_pose(pose, stamp, self.judge)
 
     def on_delta(self, msg: JointState):
         """Take a new delta setpoint (solves the pose setpoint waiting for it)."""
@@ -142,7 +143,7 @@ class Kinematics(ParamNode):
                         f'non-finite or outside the stroke [{lo}, {hi}] m')
             return
         self.delta_dog.feed(self.now_ns())
-        self.solve(self.pairing.on_delta(delta, velocity, to_ns(msg.header.stamp)))
+        self.pairing.on_delta(delta, velocity, to_ns(msg.header.stamp), self.judge)
 
     def on_joints(self, msg: JointState):
         """Feed the state watchdog (the driver is alive)."""
@@ -174,24 +175,22 @@ class Kinematics(ParamNode):
                    f'{self.delta_dog.timeout:g} s): holding'
         return ''
 
-    def solve(self, pairs, now=None):
-        """Run the gate on each pair and publish the actuator setpoints it passes."""
-        if not pairs:
-            return
-        why = self.holding(self.now_ns() if now is None else now)
+    def judge(self, pair) -> bool:
+        """Run the gate on a pair; publish the actuator setpoint if it passes."""
+        why = self.holding(self.now_ns())
         if why:
             self.refuse(why)
-            return
-        for pair in pairs:
-            res = self.gate.solve(pair.pose, pair.delta, pair.stamp_ns)
-            if not res.ok:
-                self.refuse(res.reason)
-                continue
-            self.last = res
-            self.min_det = min(self.min_det, abs(res.det_a))
-            self.pub.publish(joint_state(JOINT_NAMES, [*res.theta, pair.delta],
-                                         [0.0, 0.0, 0.0, pair.delta_velocity], pair.stamp_ns))
-            self.published += 1
+            return False
+        res = self.gate.solve(pair.pose, pair.delta, pair.stamp_ns)
+        if not res.ok:
+            self.refuse(res.reason)
+            return False
+        self.last = res
+        self.min_det = min(self.min_det, abs(res.det_a))
+        self.pub.publish(joint_state(JOINT_NAMES, [*res.theta, pair.delta],
+                                     [0.0, 0.0, 0.0, pair.delta_velocity], pair.stamp_ns))
+        self.published += 1
+        return True
 
     def publish_diagnostics(self, error=None):
         """Publish gamma, |det A|, the predicted errors of the last setpoint, the counters."""

@@ -20,15 +20,19 @@ order:
 After the manager lagged (its delta setpoints came late, or the waiting poses were released
 without them) the published delta is behind the manager's, and the late setpoints arrive in
 a burst. With ``max_rate`` (m/s, the delta velocity limit of the step gate) the delta of a
-pair then catches up **through the manager's own delta setpoints, in order**: it skips ahead
-through them while they stay within ``max_rate dt`` of the last pair's delta (``dt`` the
-stamp difference, capped at ``max_dt``), and at least to the next one; the pair carries that
-setpoint's delta and velocity. So a burst of late delta
-setpoints never makes delta jump (the published deltas are a subsequence of the manager's,
-as fast as the velocity limit allows; while the manager's delta moves faster than half the
-limit the lag stays until it slows down, at the latest at the end of its move), while a
-delta setpoint that itself jumps from the previous one is passed on as it is and refused by
-the gate.
+pair then catches up **along the manager's own delta setpoints, in order**, from the delta
+of the last pair the gate *accepted* (a refused pair moves nothing; the caller tells through
+the ``judge`` of :meth:`SetpointPairing.on_pose` and :meth:`SetpointPairing.on_delta`): it
+passes the manager's setpoints stamped up to the pose's stamp while they stay within
+``max_rate dt`` of that delta (``dt`` the stamp difference, capped at ``max_dt``), and when
+the next one is farther it moves towards it by ``max_rate dt``, on the straight line between
+two consecutive setpoints of the manager, if the manager's own step between them is within
+``max_rate`` times their stamp difference (so a gap in the manager's stream, ticks the
+planner skipped, is crossed at the velocity limit instead of in one step). A step of the
+manager's stream that itself exceeds the limit is passed on as it is, and the gate refuses
+it. The pair carries the velocity of the manager's setpoint it goes towards. So a burst of
+late delta setpoints never makes delta jump; while the manager's delta moves faster than
+half the limit the lag stays until it slows down, at the latest at the end of its move.
 
 So a pose and the delta computed for it are never split over two setpoints while delta
 moves, no stamp is published twice, and a delta setpoint alone (no pose setpoint, e.g. the
@@ -42,13 +46,16 @@ from __future__ import annotations
 
 import collections
 import math
-from typing import Deque, List, NamedTuple, Optional, Tuple
+from typing import Callable, Deque, List, NamedTuple, Optional, Tuple
 
 #: delta setpoints kept ahead of their pose setpoint (1 s of a 1 kHz stream: a pose stream
 #: lagging more than that is refused as too old by the kinematics' max_stamp_age anyway)
 MAX_EARLY = 1000
-#: delta setpoints kept for a catch-up after a lag (2 s of a 1 kHz stream)
+#: delta setpoints kept for a catch-up (2 s of a 1 kHz stream; older ones are forgotten, e.g.
+#: while the gate refuses everything)
 MAX_TRAIL = 2000
+#: relative and absolute tolerance (m) of the velocity comparisons (rounding)
+REL_TOL, ABS_TOL = 1e-9, 1e-12
 
 
 class Pair(NamedTuple):
@@ -60,6 +67,10 @@ class Pair(NamedTuple):
     stamp_ns: int
 
 
+#: the caller's verdict on a pair (True: published, the catch-up goes on from its delta)
+Judge = Callable[[Pair], bool]
+
+
 class SetpointPairing:
     """
     Turn the pose and delta setpoint streams into one :class:`Pair` per pose setpoint.
@@ -69,6 +80,10 @@ class SetpointPairing:
     delta smoothly instead of making it jump when its setpoints catch up).
     ``max_rate`` (m/s) and ``max_dt`` (s): the catch-up after a lag (see the module); the
     default (inf) takes the latest delta at once.
+
+    :meth:`on_pose` and :meth:`on_delta` return the pairs ready to solve, in stamp order; each
+    is handed to ``judge`` (if given) before the next one is formed, and only a pair judged
+    True (every pair without a judge) becomes the reference of the catch-up.
     """
 
     def __init__(self, max_wait_ns: int = 50_000_000, max_rate: float = math.inf,
@@ -77,12 +92,13 @@ class SetpointPairing:
         self.max_rate = float(max_rate)
         self.max_dt = float(max_dt)
         self.delta: Optional[Tuple[float, float]] = None   # latest (delta, velocity)
-        # the delta setpoints taken since the one of the last pair, in order (catch-up)
-        self.trail: Deque[Tuple[float, float]] = collections.deque()
-        # the last pair handed to the gate (published or refused: the catch-up follows the
-        # manager's stream, the gate judges every pair): stamp, delta, velocity
+        # the delta setpoints taken and not yet reached by an accepted pair, in stamp order:
+        # (stamp, delta, velocity); ``reached`` the last one reached (stamp, delta)
+        self.trail: Deque[Tuple[int, float, float]] = collections.deque()
+        self.reached: Optional[Tuple[int, float]] = None
+        # the last pair the judge accepted: stamp, delta, velocity
         self.out: Optional[Tuple[int, float, float]] = None
-        self.dropped = 0         # delta setpoints dropped: out of order, or beyond the buffers
+        self.dropped = 0         # delta setpoints dropped: out of order, or 1 s ahead
         self.behind = 0.0        # how far (m) the last pair's delta was behind the latest
         self.behind_pairs = 0    # pairs whose delta was on the way to the latest
         self.pending: Deque[Tuple[Tuple[float, float, float], int]] = collections.deque()
@@ -107,44 +123,63 @@ class SetpointPairing:
         last = self.pose_stamps[-1] if self.pose_stamps else None
         return last is not None and stamp_ns <= last
 
-    def _take(self, delta: Tuple[float, float]):
-        """Make ``delta`` (delta m, velocity m/s) the latest delta setpoint."""
+    def _take(self, stamp: int, delta: Tuple[float, float]):
+        """Make ``delta`` (delta m, velocity m/s), stamped ``stamp``, the latest setpoint."""
         self.delta = delta
         if len(self.trail) >= MAX_TRAIL:
-            self.trail.popleft()
-            self.dropped += 1
-        self.trail.append(delta)
+            self.reached = self.trail.popleft()[:2]
+        self.trail.append((stamp, delta[0], delta[1]))
 
-    def _catch_up(self, stamp: int) -> Tuple[float, float]:
-        """Return the delta for a pair at ``stamp``: the latest, or on the way to it."""
-        if self.out is None or not self.trail or not math.isfinite(self.max_rate):
-            self.trail.clear()
-            return self.delta
+    def _within(self, step: float, dt_ns: int) -> bool:
+        return abs(step) <= self.max_rate * max(dt_ns, 0) * 1e-9 * (1.0 + REL_TOL) + ABS_TOL
+
+    def _propose(self, stamp: int) -> Tuple[float, float, int]:
+        """Return (delta, velocity, n): the delta for a pair at ``stamp``, n setpoints reached."""
+        if self.out is None or not math.isfinite(self.max_rate):
+            n = sum(1 for s, _, _ in self.trail if s <= stamp)
+            if n == 0:
+                return (self.out[1], self.out[2], 0) if self.out else (*self.delta, 0)
+            return self.trail[n - 1][1], self.trail[n - 1][2], n
+        base = self.out[1]
         dt = min(max(stamp - self.out[0], 0) * 1e-9, self.max_dt)
-        allowed = self.max_rate * dt * (1.0 + 1e-9) + 1e-12
-        chosen = self.trail.popleft()          # at least the next one (a jump: the gate's)
-        while self.trail and abs(self.trail[0][0] - self.out[1]) <= allowed:
-            chosen = self.trail.popleft()
-        return chosen
+        allowed = self.max_rate * dt * (1.0 + REL_TOL) + ABS_TOL
+        chosen, n, prev = (base, self.out[2]), 0, self.reached
+        for s, d, v in self.trail:
+            if s > stamp:
+                break                            # for a later pose
+            if abs(d - base) <= allowed:
+                chosen, n, prev = (d, v), n + 1, (s, d)
+                continue
+            if prev is None or self._within(d - prev[1], s - prev[0]):
+                chosen = (base + math.copysign(self.max_rate * dt, d - base), v)  # towards it
+            elif n == 0:
+                chosen, n = (d, v), 1            # the stream itself jumps: the judge's
+            break
+        return chosen[0], chosen[1], n
 
-    def _pair(self, pose, stamp, delta) -> List[Pair]:
-        if delta is None:
+    def _pair(self, pose, stamp, judge: Optional[Judge]) -> List[Pair]:
+        if self.delta is None:
             return []                          # no delta yet: nothing can be solved
-        d, v = self._catch_up(stamp)
+        d, v, n = self._propose(stamp)
+        pair = Pair(pose, d, v, stamp)
         self.behind = abs(self.delta[0] - d)
         self.behind_pairs += self.behind > 0.0
-        self.out = (stamp, d, v)
-        return [Pair(pose, d, v, stamp)]
+        if judge is None or judge(pair):
+            for _ in range(n):
+                self.reached = self.trail.popleft()[:2]
+            self.out = (stamp, d, v)
+        return [pair]
 
-    def _release(self, until_stamp: Optional[int] = None) -> List[Pair]:
+    def _release(self, judge: Optional[Judge], until_stamp: Optional[int] = None) -> List[Pair]:
         """Send the waiting poses older than ``until_stamp`` (all if None) with the latest."""
         out: List[Pair] = []
         while self.pending and (until_stamp is None or self.pending[0][1] < until_stamp):
-            out += self._pair(*self.pending.popleft(), self.delta)
+            out += self._pair(*self.pending.popleft(), judge)
             self.answered = 0
         return out
 
-    def on_pose(self, pose: Tuple[float, float, float], stamp_ns: int) -> List[Pair]:
+    def on_pose(self, pose: Tuple[float, float, float], stamp_ns: int,
+                judge: Optional[Judge] = None) -> List[Pair]:
         """Take a pose setpoint; return the pairs to solve now, in stamp order."""
         out: List[Pair] = []
         if self.is_stale(stamp_ns):
@@ -154,34 +189,38 @@ class SetpointPairing:
         while self.recent and stamp_ns - self.recent[0] > self.max_wait_ns:
             self.recent.popleft()
         while self.early and self.early[0][0] < stamp_ns:   # deltas for poses that never
-            self._take(self.early.popleft()[1])              # came: in order, the newest last
+            self._take(*self.early.popleft())                # came: in order, the newest last
         if self.early and self.early[0][0] == stamp_ns:
-            out += self._release()
-            self._take(self.early.popleft()[1])
+            out += self._release(judge)
+            self._take(*self.early.popleft())
             self.answered += 1
-            out += self._pair(pose, stamp_ns, self.delta)
+            out += self._pair(pose, stamp_ns, judge)
         elif (self.streaming and self.moving) or self.pending:   # wait for its delta
             self.pending.append((pose, stamp_ns))
             if stamp_ns - self.pending[0][1] >= self.max_wait_ns:
-                out += self._release()         # the stream ended (or lags too much): all
+                out += self._release(judge)    # the stream ended (or lags too much): all
         else:
-            out += self._pair(pose, stamp_ns, self.delta)
+            out += self._pair(pose, stamp_ns, judge)
         return out
 
-    def on_delta(self, delta: float, velocity: float, stamp_ns: int) -> List[Pair]:
+    def on_delta(self, delta: float, velocity: float, stamp_ns: int,
+                 judge: Optional[Judge] = None) -> List[Pair]:
         """Take a delta setpoint; return the pairs to solve now, in stamp order."""
         if any(stamp == stamp_ns for _, stamp in self.pending):
-            out = self._release(stamp_ns)      # their deltas were lost: the latest
-            self._take((delta, velocity))
+            out = self._release(judge, stamp_ns)   # their deltas were lost: the latest
+            self._take(stamp_ns, (delta, velocity))
             self.answered += 1
-            return out + self._pair(*self.pending.popleft(), self.delta)
+            return out + self._pair(*self.pending.popleft(), judge)
         if not self.pose_stamps or stamp_ns > self.pose_stamps[-1]:   # ahead of its pose
             if (self.early and stamp_ns <= self.early[-1][0]) or len(self.early) >= MAX_EARLY:
                 self.dropped += 1              # out of order (the manager's is not), or 1 s
                 return []                      # ahead of the poses (too old when they come)
             self.early.append((stamp_ns, (delta, velocity)))
             return []
-        self._take((delta, velocity))          # for a pose already sent: the next one's
+        if self.trail and stamp_ns < self.trail[-1][0]:
+            self.dropped += 1                  # out of order
+            return []
+        self._take(stamp_ns, (delta, velocity))   # for a pose already sent: the next one's
         if stamp_ns == self.pose_stamps[-1]:
             self.answered += 1                 # on time: the manager streams
         elif not (self.streaming and stamp_ns in self.recent):
