@@ -12,6 +12,19 @@ second after the last window), the latency from the pose stamp to the receipt of
 actuator setpoint here (p50, p99, max), the resident memory of every node process, and at
 the end the audit of every actuator setpoint (nothing unsafe) and the kinematics' refusals.
 
+``--observer counters`` measures the suite without that observer (its two 1 kHz
+subscriptions cost the 2-core machine about a quarter of a core): the monitor subscribes to
+nothing faster than /diagnostics. The planner starts at 1 Hz; the counters of the pose
+setpoints published (planner), received and turned into actuator setpoints (kinematics) and
+the actuator setpoints received (mock driver) are read when the three agree on the stamp of
+the last setpoint, then the planner goes to ``--rate``; at the end it goes back to 1 Hz and
+the counters are read the same way, so that every setpoint of the run is accounted for
+exactly: lost = published by the planner - received by the mock driver, split into vanished
+on the way to kinematics, not turned into an actuator setpoint (refused, with the reason in
+the kinematics' log) and vanished on the way to the driver. Per window: the kinematics'
+refusals and the latency from the pose stamp to the driver's receipt (its statistics of the
+last 20 000 commands). No audit (no actuator setpoint is recorded).
+
 Run: ``.venv/bin/python benchmarks/bench_load.py [--duration 600] [--json out.json]``
 (sets LOCALHOST discovery and a random ROS_DOMAIN_ID unless given). Prints a Markdown table;
 exits 1 if a setpoint was lost or the audit found anything (the CI test runs it for 30 s).
@@ -29,6 +42,8 @@ import numpy as np
 from rrr_redundancy.nodes.processes import cpu_seconds, local_ros_environment, ProcessGroup, rss_mb
 
 NODES = ('trajectory_planner', 'redundancy_manager', 'kinematics', 'mock_driver')
+#: the planner's rate (Hz) while the counters are read (--observer counters)
+SLOW_HZ = 1.0
 
 
 def main(argv=None):
@@ -41,6 +56,9 @@ def main(argv=None):
     p.add_argument('--rate', type=float, default=1000.0)
     p.add_argument('--mock-rate', type=float, default=250.0)
     p.add_argument('--strategy', default='discrete')
+    p.add_argument('--observer', choices=('setpoints', 'counters'), default='setpoints',
+                   help='setpoints: record every setpoint here (latency, loss per stamp, '
+                   'audit); counters: only the counters of the nodes (see above)')
     p.add_argument('--json', help='also write the figures to this JSON file')
     args = p.parse_args(argv)
     local_ros_environment('bench-load-log-')
@@ -48,6 +66,8 @@ def main(argv=None):
     from bench_monitor import LeanMonitor
     from geometry_msgs.msg import PoseStamped
     import rclpy
+    from rclpy.parameter import Parameter
+    from rcl_interfaces.srv import SetParameters
     from sensor_msgs.msg import JointState
     from std_srvs.srv import Trigger
 
@@ -66,6 +86,9 @@ def main(argv=None):
                               'initial_pose': [float(v0[0]), float(v0[1]), 0.0]},
               'kinematics': {}, 'redundancy_manager': {'strategy': args.strategy},
               'trajectory_planner': {'rate_hz': args.rate}}
+    counters = args.observer == 'counters'
+    if counters:
+        params['trajectory_planner']['rate_hz'] = SLOW_HZ
     rclpy.init()
     mon = None
     windows, audit, refused, behind, runs = [], [], None, None, 0
@@ -84,13 +107,46 @@ def main(argv=None):
             st['acts'].setdefault(stamp, time.time_ns())
             v = joint_values(msg, JOINT_NAMES)
             st['cmds'].append((stamp, *[v[n][0] if v else math.nan for n in JOINT_NAMES]))
-        node.create_subscription(PoseStamped, '/ee_pose_setpoint', on_pose, RECORD_QOS)
-        node.create_subscription(JointState, '/actuator_setpoints', on_act, RECORD_QOS)
+        if not counters:
+            node.create_subscription(PoseStamped, '/ee_pose_setpoint', on_pose, RECORD_QOS)
+            node.create_subscription(JointState, '/actuator_setpoints', on_act, RECORD_QOS)
         start = node.create_client(Trigger, '/trajectory_planner/start')
+        set_planner = node.create_client(SetParameters, '/trajectory_planner/set_parameters')
+
+        def set_rate(hz):
+            req = SetParameters.Request()
+            req.parameters = [Parameter('rate_hz', value=float(hz)).to_parameter_msg()]
+            res = mon.call(set_planner, req).results[0]
+            if not res.successful:
+                raise RuntimeError(f'rate_hz {hz} refused: {res.reason}')
+
+        def tally():
+            """Read the counters when the last setpoint went through all three (at 1 Hz)."""
+            t = time.monotonic()
+            keys = {'trajectory_planner': ('ticks', 'last_stamp_ns'),
+                    'kinematics': ('pose_setpoints', 'last_pose_stamp_ns', 'published',
+                                   'last_published_stamp_ns', 'refused'),
+                    'mock_driver': ('command_stamps', 'last_command_stamp_ns')}
+
+            def agreed():
+                if any(mon.diag_at.get(n, 0.0) <= t for n in keys):
+                    return False
+                c = {f'{n}.{k}': int(mon.diag[n][k]) for n, ks in keys.items() for k in ks}
+                return (c['trajectory_planner.last_stamp_ns'] ==
+                        c['kinematics.last_pose_stamp_ns'] ==
+                        c['kinematics.last_published_stamp_ns'] and
+                        c['kinematics.last_published_stamp_ns'] ==
+                        c['mock_driver.last_command_stamp_ns'] and c)
+            spin_until(agreed, 20.0, 'the counters of planner, kinematics and driver to agree '
+                       'on the last setpoint')
+            return agreed()
 
         spin_until(lambda: mon.planner is not None and 'kinematics' in mon.diag and
-                   start.service_is_ready() and len(st['acts']) > 100, 60.0,
+                   start.service_is_ready() and (counters or len(st['acts']) > 100), 60.0,
                    'the suite and its actuator setpoints')
+        if counters:
+            count0 = tally()
+            set_rate(args.rate)
         pids = dict(zip(group.names, (pr.pid for pr in group.procs)))
         mech = Mechanism.from_yaml(config_file('mechanism.yaml'))
         t_warm = time.monotonic() + args.warmup
@@ -133,6 +189,10 @@ def main(argv=None):
         # here before its pose setpoint: clearing the records instead would lose it)
         t0_ns = time.time_ns()
         st['cmds'].clear()
+        kin0 = {k: int(mon.diag['kinematics'][k])            # (start-up refusals: before
+                for k in ('refused', 'delta_behind_setpoints')}   # the first delta)
+        if counters:
+            last_counts = (int(mon.diag['trajectory_planner']['ticks']), kin0['refused'])
         last_start = time.monotonic()
         while time.monotonic() < t_end:
             if time.monotonic() - last_start > 30.0:
@@ -149,7 +209,7 @@ def main(argv=None):
             # a pose setpoint older than 1 s must have its actuator setpoint; settled every
             # second in small batches (a whole window at once stalls this monitor for a few
             # hundred ms, and the queued setpoints would count that as latency)
-            if now - t_mature >= 1.0:
+            if now - t_mature >= 1.0 and not counters:
                 t_mature = now
                 mature(time.time_ns() - 1_000_000_000)
             if now - t_window < args.window and now < t_end:
@@ -158,36 +218,61 @@ def main(argv=None):
                 t_wait = now + 1.0                    # second of the same load, then settle
                 while time.monotonic() < t_wait:
                     mon.spin_once()
-                mature(time.time_ns() - 1_000_000_000)
+                if not counters:
+                    mature(time.time_ns() - 1_000_000_000)
                 now = time.monotonic()
             wall = now - t_window
             lat = np.array(win['lat'])
+            if counters:                              # the nodes' own figures
+                kin, mock = mon.diag['kinematics'], mon.diag['mock_driver']
+                ticks = int(mon.diag['trajectory_planner']['ticks'])
+                win['poses'], win['lost'] = ticks - last_counts[0], \
+                    int(kin['refused']) - last_counts[1]
+                last_counts = (ticks, int(kin['refused']))
+                lat_q = [float(mock[f'latency_ms_{q}']) for q in ('p50', 'p99', 'max')]
+            else:
+                lat_q = [float(np.percentile(lat, q)) if lat.size else math.nan
+                         for q in (50, 99)] + [float(lat.max()) if lat.size else math.nan]
             cpu1 = {n: cpu_seconds(pid) for n, pid in pids.items()}
             windows.append({
                 't_s': round(args.duration - max(t_end - now, 0.0), 1),
                 'pose_setpoints': win['poses'], 'lost': win['lost'],
-                'latency_ms_p50': float(np.percentile(lat, 50)) if lat.size else math.nan,
-                'latency_ms_p99': float(np.percentile(lat, 99)) if lat.size else math.nan,
-                'latency_ms_max': float(lat.max()) if lat.size else math.nan,
+                'latency_ms_p50': lat_q[0], 'latency_ms_p99': lat_q[1],
+                'latency_ms_max': lat_q[2],
                 'rss_mb': {n: round(rss_mb(pid), 1) for n, pid in pids.items()},
                 'cpu_pct': {n: round(100.0 * (cpu1[n] - cpu0[n]) / wall, 1) for n in pids}})
             win = {'lat': [], 'lost': 0, 'poses': 0}
             cpu0, t_window = cpu1, now
             print(f'window {len(windows)}: {windows[-1]}', file=sys.stderr, flush=True)
         kin = mon.diag.get('kinematics', {})
-        refused, behind = (int(float(kin[k])) if kin.get(k) not in (None, '') else None
-                           for k in ('refused', 'delta_behind_setpoints'))
+        refused, behind = (int(kin[k]) - kin0[k] for k in ('refused', 'delta_behind_setpoints'))
+        if counters:                                  # the exact tally of the whole run
+            spin_until(lambda: mon.planner in ('idle', 'done'), 30.0, 'the last run to end')
+            set_rate(SLOW_HZ)
+            count1 = tally()
+            d = {k: count1[k] - count0[k] for k in count0 if not k.endswith('stamp_ns')}
+            accounts = {
+                'pose_setpoints': d['trajectory_planner.ticks'],
+                'vanished_before_kinematics': d['trajectory_planner.ticks'] -
+                d['kinematics.pose_setpoints'],
+                'not_published_by_kinematics': d['kinematics.pose_setpoints'] -
+                d['kinematics.published'],
+                'kinematics_refusals': d['kinematics.refused'],
+                'vanished_before_driver': d['kinematics.published'] -
+                d['mock_driver.command_stamps']}
+            counted_lost = d['trajectory_planner.ticks'] - d['mock_driver.command_stamps']
         cmds = np.concatenate(kept_cmds) if kept_cmds else np.zeros((0, 5))
         cmds = cmds[np.argsort(cmds[:, 0], kind='stable')] if len(cmds) else cmds
         pose_arr = np.concatenate(kept_poses + [np.array(
             [(s, *v) for s, v in st['poses'].items()]).reshape(-1, 4)])
         pose_by_stamp = {int(r[0]): tuple(r[1:]) for r in pose_arr}
         t0 = time.monotonic()
-        audit = audit_commands([(int(c[0]), *c[1:]) for c in cmds], mech, 2e-3,
-                               [(-2 * math.pi, 2 * math.pi)] * 3, [20.0, 20.0, 20.0, 3.0],
-                               5e-3, 0.1, poses=pose_by_stamp, limit=10)
-        print(f'audit of {len(cmds)} actuator setpoints: {time.monotonic() - t0:.1f} s',
-              file=sys.stderr)
+        audit = [] if counters else audit_commands(
+            [(int(c[0]), *c[1:]) for c in cmds], mech, 2e-3, [(-2 * math.pi, 2 * math.pi)] * 3,
+            [20.0, 20.0, 20.0, 3.0], 5e-3, 0.1, poses=pose_by_stamp, limit=10)
+        if not counters:
+            print(f'audit of {len(cmds)} actuator setpoints: {time.monotonic() - t0:.1f} s',
+                  file=sys.stderr)
     finally:
         if mon is not None:
             mon.close()
@@ -195,12 +280,14 @@ def main(argv=None):
         group.stop()
         group.cleanup_shm()           # this process's own segments, unmapped by now
 
-    lost_total = sum(w['lost'] for w in windows)
+    lost_total = counted_lost if counters else sum(w['lost'] for w in windows)
     first, last = windows[0], windows[-1]
     growth = {n: round(last['rss_mb'][n] - first['rss_mb'][n], 1) for n in NODES}
     print(f'## Load: {args.duration:g} s at {args.rate:g} Hz, {args.strategy}, t_I back to '
-          f'back ({runs} runs), one process per node ({os.cpu_count()} cores)\n')
-    print('| window end [s] | pose setpoints | lost | latency p50 / p99 / max [ms] | '
+          f'back ({runs} runs), one process per node ({os.cpu_count()} cores), observer: '
+          f'{args.observer}\n')
+    print(f'| window end [s] | pose setpoints | {"refused" if counters else "lost"} | '
+          'latency p50 / p99 / max [ms] | '
           'RSS planner / manager / kinematics / mock [MB] | CPU [% of a core] |')
     print('|---:|---:|---:|---|---|---|')
     for w in windows:
@@ -212,12 +299,16 @@ def main(argv=None):
     print(f'\nlost setpoints: {lost_total}; RSS growth first -> last window [MB]: {growth}; '
           f'kinematics refusals: {refused}; setpoints whose delta was behind the latest of '
           f'the manager (catching up after a lag): {behind}; audit of every actuator setpoint: '
-          f'{"clean" if not audit else audit[:5]}')
+          f'{"not run (nothing recorded)" if counters else audit[:5] if audit else "clean"}')
+    if counters:
+        print(f'\nexact tally from the first switch to {args.rate:g} Hz to the end (warm-up '
+              f'included): {accounts}')
     if args.json:
         with open(args.json, 'w', encoding='utf-8') as fh:
             json.dump({'windows': windows, 'lost': lost_total, 'rss_growth_mb': growth,
                        'refused': refused, 'delta_behind_setpoints': behind,
-                       'audit': audit, 'runs': runs}, fh, indent=1)
+                       'audit': audit, 'runs': runs, 'observer': args.observer,
+                       'accounts': accounts if counters else None}, fh, indent=1)
     return 0 if lost_total == 0 and not audit else 1
 
 

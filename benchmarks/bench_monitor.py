@@ -25,6 +25,7 @@ class LeanMonitor:
         self.group = group
         self.planner = None            # the latest /trajectory_planner/state
         self.diag = {}                 # node name -> its latest diagnostic values
+        self.diag_at = {}              # node name -> when they came (time.monotonic())
         self.node = rclpy.create_node(name)
         self.executor = EventsExecutor()
         self.executor.add_node(self.node)
@@ -38,6 +39,7 @@ class LeanMonitor:
     def _on_diag(self, msg):
         for s in msg.status:
             self.diag[s.name] = status_values(s)
+            self.diag_at[s.name] = time.monotonic()
 
     def spin_once(self):
         """Handle what has arrived (waits up to 10 ms)."""

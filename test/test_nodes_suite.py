@@ -72,7 +72,9 @@ def test_full_trajectory_per_strategy(suite, strategy):
     i = int(np.argmax(v))
     assert v[i] <= act.v_max * 1.01, (v[i], rec.deltas[max(i - 3, 0):i + 3])
     # measured pose error within the first-order bound (plus a margin)
-    assert summary.matched >= 30, summary      # measured poses paired with their setpoint
+    assert summary.matched >= 30, (                # measured poses paired with their setpoint
+        summary.matched, summary.unmatched, len(rec.setpoints),
+        session.diagnostics('mock_driver'), session.diagnostics('kinematics'))
     assert summary.max_ratio_xy <= MARGIN, summary.max_ratio_xy
     assert summary.max_ratio_phi <= MARGIN, summary.max_ratio_phi
     # the whole path was streamed: it ends at the start vertex (closed polygon)

@@ -315,3 +315,10 @@ def test_any_delivery_of_both_streams_with_refusals_stays_within_the_rate(seed):
     assert np.all(np.abs(np.diff(dl)) <= rate * dt * (1 + 1e-9) + 1e-12)
     lo, hi = min(m[0] for m in manager), max(m[0] for m in manager)
     assert np.all((dl >= lo - 1e-12) & (dl <= hi + 1e-12))
+
+
+def test_a_pose_before_any_delta_is_counted_as_dropped():
+    p = SetpointPairing()
+    assert p.on_pose(pose(0), 0) == [] and p.without_delta == 1
+    p.on_delta(0.01, 0.0, MS)                        # ahead of the next pose
+    assert [x.delta for x in p.on_pose(pose(2), 2 * MS)] == [0.01] and p.without_delta == 1

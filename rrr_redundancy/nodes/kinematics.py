@@ -78,6 +78,8 @@ class Kinematics(ParamNode):
             read_only=True) * 1e9)), max_rate=v_max[3], max_dt=max_dt)
         self.last_error_ns = self.last_log_ns = self.last_refusal_ns = 0
         self.log_refused = 0
+        self.received = 0        # pose setpoints
+        self.last_pose_stamp = self.last_published_stamp = 0
         self.published = 0
         self.refused = 0
         self.last_refusal = ''
@@ -114,6 +116,8 @@ class Kinematics(ParamNode):
         """Pair a new pose setpoint with its delta and solve."""
         stamp = to_ns(msg.header.stamp)
         now = self.now_ns()
+        self.received += 1
+        self.last_pose_stamp = stamp
         if self.pairing.is_stale(stamp):
             self.refuse(f'/ee_pose_setpoint stamp {stamp * 1e-9:.6f} s is not newer than the '
                         f'last one')
@@ -128,7 +132,10 @@ class Kinematics(ParamNode):
             self.refuse(f'/ee_pose_setpoint refused: {why}')
             return
         self.pose_dog.feed(now)
+        unpaired = self.pairing.without_delta
         self.pairing.on_pose(pose, stamp, self.judge)
+        if self.pairing.without_delta != unpaired:   # no delta setpoint has come yet
+            self.refuse(self.holding(now) or 'no /delta_setpoint yet: holding')
 
     def on_delta(self, msg: JointState):
         """Take a new delta setpoint (solves the pose setpoint waiting for it)."""
@@ -190,6 +197,7 @@ class Kinematics(ParamNode):
         self.pub.publish(joint_state(JOINT_NAMES, [*res.theta, pair.delta],
                                      [0.0, 0.0, 0.0, pair.delta_velocity], pair.stamp_ns))
         self.published += 1
+        self.last_published_stamp = pair.stamp_ns
         return True
 
     def publish_diagnostics(self, error=None):
@@ -207,7 +215,9 @@ class Kinematics(ParamNode):
         else:
             level, message = DiagnosticStatus.OK[0], 'ok'
         self.publish_status(level, message, {
-            'published': self.published, 'refused': self.refused,
+            'pose_setpoints': self.received, 'last_pose_stamp_ns': self.last_pose_stamp,
+            'published': self.published, 'last_published_stamp_ns': self.last_published_stamp,
+            'refused': self.refused,
             'last_refusal': self.last_refusal,
             'delta_behind_m': self.pairing.behind,
             'delta_behind_setpoints': self.pairing.behind_pairs,

@@ -225,6 +225,7 @@ class MockDriver(ParamNode):
             return lat[min(int(q * len(lat)), len(lat) - 1)] if lat else math.nan
         self.publish_status(level, msg, {
             'commands_received': a.received, 'command_stamps': self.unique_stamps,
+            'last_command_stamp_ns': self.last_stamp or 0,
             'latency_ms_p50': pct(0.5), 'latency_ms_p99': pct(0.99),
             'latency_ms_max': lat[-1] if lat else math.nan, 'latency_samples': len(lat),
             'limit_events': a.limit_events,

@@ -76,6 +76,7 @@ class TrajectoryPlanner(ParamNode):
         self.last_state = None
         self.last_tick = None
         self.ticks = 0
+        self.last_stamp = 0      # of the last setpoint (ns)
         self.tick_times = []
         self.load(self.values())
         self.start_timer(self.get_parameter('rate_hz').value)
@@ -158,6 +159,7 @@ class TrajectoryPlanner(ParamNode):
         self.last_tick = now
         tick = self.core.tick(dt)
         self.ticks += 1
+        self.last_stamp = now
         self.tick_times.append(time.monotonic())
         if len(self.tick_times) > 2000:
             del self.tick_times[:1000]
@@ -252,7 +254,8 @@ class TrajectoryPlanner(ParamNode):
             'state': self.core.state, 'trajectory': traj.name,
             'duration_s': traj.duration, 'motion_time_s': self.core.t_motion,
             'rate_hz_set': self.get_parameter('rate_hz').value, 'rate_hz_achieved': rate,
-            'ticks': self.ticks, 'vertex_handshake': self.core.handshake})
+            'ticks': self.ticks, 'last_stamp_ns': self.last_stamp,
+            'vertex_handshake': self.core.handshake})
 
 
 def main(args=None):

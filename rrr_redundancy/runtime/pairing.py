@@ -99,6 +99,7 @@ class SetpointPairing:
         # the last pair the judge accepted: stamp, delta, velocity
         self.out: Optional[Tuple[int, float, float]] = None
         self.dropped = 0         # delta setpoints dropped: out of order, or 1 s ahead
+        self.without_delta = 0   # pose setpoints dropped: no delta setpoint had come yet
         self.behind = 0.0        # how far (m) the last pair's delta was behind the latest
         self.behind_pairs = 0    # pairs whose delta was on the way to the latest
         self.pending: Deque[Tuple[Tuple[float, float, float], int]] = collections.deque()
@@ -159,7 +160,8 @@ class SetpointPairing:
 
     def _pair(self, pose, stamp, judge: Optional[Judge]) -> List[Pair]:
         if self.delta is None:
-            return []                          # no delta yet: nothing can be solved
+            self.without_delta += 1            # no delta yet: nothing can be solved
+            return []
         d, v, n = self._propose(stamp)
         pair = Pair(pose, d, v, stamp)
         self.behind = abs(self.delta[0] - d)
