@@ -1,5 +1,5 @@
 """
-The load benchmark's CI version: 30 s at 1 kHz, every node its own process.
+The load benchmark's CI versions: 30 s and 15 s at 1 kHz, every node its own process.
 
 Runs ``benchmarks/bench_load.py --duration 30`` (the full version runs 10 minutes, see
 docs/reliability.md) and checks: nothing unsafe in the audit of every actuator setpoint;
@@ -9,7 +9,8 @@ delay the stream past ``max_stamp_age``: those setpoints are refused, see
 docs/reliability.md); resident memory growth of each node at most 5 MB from the first to the
 last window; no latency drift (the median latency of the last three 5 s windows at most
 twice that of the first three plus 2 ms: medians of windows, so that one noisy window of a
-loaded CI machine is not taken for a trend).
+loaded CI machine is not taken for a trend). The counters observer (no per-setpoint
+recording, continuous strategy): every pose setpoint of the run is accounted for exactly.
 """
 
 import json
@@ -44,3 +45,26 @@ def test_thirty_seconds_at_one_kilohertz(tmp_path):
     assert len(p50) >= 6, report
     assert statistics.median(p50[-3:]) <= 2.0 * statistics.median(p50[:3]) + 2.0, report
     assert proc.returncode in (0, 1), report      # 1: something was refused (checked above)
+
+
+def test_the_counters_observer_accounts_for_every_setpoint(tmp_path):
+    """``--observer counters``, continuous strategy, 15 s: the exact tally adds up."""
+    if not os.environ.get('ROS_DOMAIN_ID'):
+        pytest.skip('ROS_DOMAIN_ID is not set: run the node tests with scripts/run-tests.sh')
+    out = tmp_path / 'load.json'
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    proc = subprocess.run([sys.executable, str(ROOT / 'benchmarks' / 'bench_load.py'),
+                           '--duration', '15', '--window', '5', '--observer', 'counters',
+                           '--strategy', 'continuous', '--json', str(out)],
+                          env=env, capture_output=True, text=True, timeout=180)
+    assert out.exists(), proc.stderr[-3000:]
+    res = json.loads(out.read_text(encoding='utf-8'))
+    report = proc.stdout + proc.stderr[-2000:]
+    acc = res['accounts']
+    assert acc['pose_setpoints'] >= 10_000, report       # 1 kHz for 15 s, warm-up included
+    assert acc['vanished_before_kinematics'] == 0, report
+    assert acc['vanished_before_driver'] == 0, report
+    assert acc['not_published_by_kinematics'] <= acc['kinematics_refusals'], report
+    assert res['lost'] == acc['not_published_by_kinematics'], report
+    assert res['lost'] <= 0.005 * acc['pose_setpoints'], report
+    assert proc.returncode in (0, 1), report
