@@ -21,9 +21,10 @@ the last setpoint, then the planner goes to ``--rate``; at the end it goes back 
 the counters are read the same way, so that every setpoint of the run is accounted for
 exactly: lost = published by the planner - received by the mock driver, split into vanished
 on the way to kinematics, not turned into an actuator setpoint (refused, with the reason in
-the kinematics' log) and vanished on the way to the driver. Per window: the kinematics'
-refusals and the latency from the pose stamp to the driver's receipt (its statistics of the
-last 20 000 commands). No audit (no actuator setpoint is recorded).
+the kinematics' log) and vanished on the way to the driver. Per window (from the nodes'
+diagnostics, up to 1 s old: the windows need not add up to the exact tally): pose
+setpoints, the kinematics' refusals, the latency from the pose stamp to the driver's receipt
+(its statistics of the last 20 000 commands). No audit (no actuator setpoint is recorded).
 
 Run: ``.venv/bin/python benchmarks/bench_load.py [--duration 600] [--json out.json]``
 (sets LOCALHOST discovery and a random ROS_DOMAIN_ID unless given). Prints a Markdown table;
@@ -137,9 +138,16 @@ def main(argv=None):
                         c['kinematics.last_published_stamp_ns'] and
                         c['kinematics.last_published_stamp_ns'] ==
                         c['mock_driver.last_command_stamp_ns'] and c)
-            spin_until(agreed, 20.0, 'the counters of planner, kinematics and driver to agree '
-                       'on the last setpoint')
-            return agreed()
+            for _ in range(4):         # the 1 Hz timers keep their phases: a new tick timer
+                deadline = time.monotonic() + 6.0           # if they never agree
+                while time.monotonic() < deadline and not agreed():
+                    mon.spin_once()
+                if agreed():
+                    return agreed()
+                set_rate(SLOW_HZ)
+                t = time.monotonic()
+            raise TimeoutError('the counters of planner, kinematics and driver never agreed on '
+                               f'the last setpoint\n{group.tail()}')
 
         spin_until(lambda: mon.planner is not None and 'kinematics' in mon.diag and
                    start.service_is_ready() and (counters or len(st['acts']) > 100), 60.0,
@@ -261,6 +269,7 @@ def main(argv=None):
                 'vanished_before_driver': d['kinematics.published'] -
                 d['mock_driver.command_stamps']}
             counted_lost = d['trajectory_planner.ticks'] - d['mock_driver.command_stamps']
+            refused = d['kinematics.refused']         # the same baseline as the tally
         cmds = np.concatenate(kept_cmds) if kept_cmds else np.zeros((0, 5))
         cmds = cmds[np.argsort(cmds[:, 0], kind='stable')] if len(cmds) else cmds
         pose_arr = np.concatenate(kept_poses + [np.array(

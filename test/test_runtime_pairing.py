@@ -322,3 +322,59 @@ def test_a_pose_before_any_delta_is_counted_as_dropped():
     assert p.on_pose(pose(0), 0) == [] and p.without_delta == 1
     p.on_delta(0.01, 0.0, MS)                        # ahead of the next pose
     assert [x.delta for x in p.on_pose(pose(2), 2 * MS)] == [0.01] and p.without_delta == 1
+
+
+def _gate_judge(published):
+    """Return a judge with the kinematics' step gate on delta alone (3 m/s, 5 ms slack, 0.1 s)."""
+    from rrr_redundancy.runtime.gates import StepGate
+    gate = StepGate([3.0], 5e-3, max_dt=0.1)
+
+    def judge(pair):
+        if gate.check(pair.stamp_ns, [pair.delta]) is not None:
+            return False
+        gate.accept(pair.stamp_ns, [pair.delta])
+        published.append(pair)
+        return True
+    return judge
+
+
+def _stream(p, judge, deltas):
+    """One pose and its delta setpoint per 1 ms tick, delta at rest (velocity 0)."""
+    for k, d in enumerate(deltas):
+        p.on_delta(d, 0.0, k * MS, judge)
+        p.on_pose(pose(k), k * MS, judge)
+
+
+def test_a_glitch_of_the_managers_stream_is_refused_once_and_never_published():
+    p = SetpointPairing(max_wait_ns=5 * MS, max_rate=3.0, max_dt=0.1)
+    published = []
+    _stream(p, _gate_judge(published), [0.0] * 100 + [0.1] + [0.0] * 200)
+    assert len(published) == 300 and {x.delta for x in published} == {0.0}
+
+
+@pytest.mark.parametrize('jump', [0.2, 0.4])
+def test_a_persistent_jump_of_the_managers_stream_is_never_ramped(jump):
+    """Refused until the step gate allows the step itself (0.2 m), or for good (0.4 m)."""
+    p = SetpointPairing(max_wait_ns=5 * MS, max_rate=3.0, max_dt=0.1)
+    published = []
+    _stream(p, _gate_judge(published), [0.0] * 100 + [jump] * 2900)   # trail overflow too
+    assert {x.delta for x in published} <= {0.0, jump}
+    assert (published[-1].delta == jump) == (jump < 3.0 * 0.105)
+
+
+def test_delta_at_rest_keeps_one_sample_while_everything_is_refused():
+    p = SetpointPairing(max_wait_ns=5 * MS, max_rate=3.0, max_dt=0.1)
+    _stream(p, lambda pair: False, [0.01] * 3000)
+    assert len(p.trail) == 1 and p.dropped == 0
+
+
+def test_an_out_of_order_delta_for_a_waiting_pose_is_dropped():
+    p = SetpointPairing(max_wait_ns=50 * MS, max_rate=3.0)
+    p.on_delta(0.0, 1.0, 0)
+    p.on_pose(pose(0), 0)
+    p.on_delta(1e-3, 1.0, MS)
+    p.on_pose(pose(1), MS)                           # streaming and moving: poses wait now
+    p.on_pose(pose(2), 2 * MS)
+    p.on_pose(pose(3), 3 * MS)
+    assert [x.stamp_ns for x in p.on_delta(3e-3, 1.0, 3 * MS)] == [2 * MS, 3 * MS]
+    assert p.on_delta(2e-3, 1.0, 2 * MS) == [] and p.dropped == 1

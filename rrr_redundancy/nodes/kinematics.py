@@ -135,7 +135,8 @@ class Kinematics(ParamNode):
         unpaired = self.pairing.without_delta
         self.pairing.on_pose(pose, stamp, self.judge)
         if self.pairing.without_delta != unpaired:   # no delta setpoint has come yet
-            self.refuse(self.holding(now) or 'no /delta_setpoint yet: holding')
+            self.refuse('no /delta_setpoint received yet (the redundancy manager commands '
+                        'delta): holding')
 
     def on_delta(self, msg: JointState):
         """Take a new delta setpoint (solves the pose setpoint waiting for it)."""

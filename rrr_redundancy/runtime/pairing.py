@@ -29,8 +29,12 @@ the next one is farther it moves towards it by ``max_rate dt``, on the straight 
 two consecutive setpoints of the manager, if the manager's own step between them is within
 ``max_rate`` times their stamp difference (so a gap in the manager's stream, ticks the
 planner skipped, is crossed at the velocity limit instead of in one step). A step of the
-manager's stream that itself exceeds the limit is passed on as it is, and the gate refuses
-it. The pair carries the velocity of the manager's setpoint it goes towards. So a burst of
+manager's stream that itself exceeds the limit (over its stamps, capped at ``max_dt``) is
+passed on as it is, for the judge: refused, that setpoint is passed over, and the catch-up
+moves on along the stream only from a setpoint accepted after it (so neither a glitch nor
+a lasting jump of the stream is smoothed into a ramp; a lasting one is refused until the
+step gate allows the step itself). The pair carries the velocity of the manager's setpoint
+it goes towards. Consecutive equal delta setpoints (at rest) are kept as one. So a burst of
 late delta setpoints never makes delta jump; while the manager's delta moves faster than
 half the limit the lag stays until it slows down, at the latest at the end of its move.
 
@@ -96,9 +100,15 @@ class SetpointPairing:
         # (stamp, delta, velocity); ``reached`` the last one reached (stamp, delta)
         self.trail: Deque[Tuple[int, float, float]] = collections.deque()
         self.reached: Optional[Tuple[int, float]] = None
-        # the last pair the judge accepted: stamp, delta, velocity
+        self.newest: Optional[int] = None                 # stamp of the latest taken
+        # the last pair the judge accepted: stamp, delta, velocity; ``connected``: its delta
+        # is on the manager's stream (a setpoint of it, or on the way between two), so the
+        # catch-up may move on along the stream (not after a refused jump, a lost history)
         self.out: Optional[Tuple[int, float, float]] = None
-        self.dropped = 0         # delta setpoints dropped: out of order, or 1 s ahead
+        self.connected = False
+        # delta setpoints dropped: out of order, 1 s ahead of the poses, or forgotten from
+        # the trail (2 s without an accepted pair, e.g. a watchdog hold)
+        self.dropped = 0
         self.without_delta = 0   # pose setpoints dropped: no delta setpoint had come yet
         self.behind = 0.0        # how far (m) the last pair's delta was behind the latest
         self.behind_pairs = 0    # pairs whose delta was on the way to the latest
@@ -126,21 +136,39 @@ class SetpointPairing:
 
     def _take(self, stamp: int, delta: Tuple[float, float]):
         """Make ``delta`` (delta m, velocity m/s), stamped ``stamp``, the latest setpoint."""
-        self.delta = delta
+        self.delta, self.newest = delta, stamp
+        if self.trail and self.trail[-1][1:] == delta:
+            self.trail[-1] = (stamp, *delta)   # the same again (at rest): one sample
+            return
         if len(self.trail) >= MAX_TRAIL:
             self.reached = self.trail.popleft()[:2]
+            self.connected = False             # the way from the last pair is forgotten
+            self.dropped += 1
         self.trail.append((stamp, delta[0], delta[1]))
 
-    def _within(self, step: float, dt_ns: int) -> bool:
-        return abs(step) <= self.max_rate * max(dt_ns, 0) * 1e-9 * (1.0 + REL_TOL) + ABS_TOL
+    def _older(self, stamp: int) -> bool:
+        """Return True (and count it) if a delta setpoint is older than one already taken."""
+        if self.newest is not None and stamp < self.newest:
+            self.dropped += 1
+            return True
+        return False
 
-    def _propose(self, stamp: int) -> Tuple[float, float, int]:
-        """Return (delta, velocity, n): the delta for a pair at ``stamp``, n setpoints reached."""
+    def _within(self, step: float, dt_ns: int) -> bool:
+        dt = min(max(dt_ns, 0) * 1e-9, self.max_dt)
+        return abs(step) <= self.max_rate * dt * (1.0 + REL_TOL) + ABS_TOL
+
+    def _propose(self, stamp: int) -> Tuple[float, float, int, bool]:
+        """
+        Return (delta, velocity, n, jump) for a pair at ``stamp``.
+
+        ``n``: the trail's setpoints it reaches; ``jump``: it is a step of the stream beyond
+        the limit, passed on as it is.
+        """
         if self.out is None or not math.isfinite(self.max_rate):
             n = sum(1 for s, _, _ in self.trail if s <= stamp)
             if n == 0:
-                return (self.out[1], self.out[2], 0) if self.out else (*self.delta, 0)
-            return self.trail[n - 1][1], self.trail[n - 1][2], n
+                return (*((self.out[1], self.out[2]) if self.out else self.delta), 0, False)
+            return self.trail[n - 1][1], self.trail[n - 1][2], n, False
         base = self.out[1]
         dt = min(max(stamp - self.out[0], 0) * 1e-9, self.max_dt)
         allowed = self.max_rate * dt * (1.0 + REL_TOL) + ABS_TOL
@@ -151,18 +179,19 @@ class SetpointPairing:
             if abs(d - base) <= allowed:
                 chosen, n, prev = (d, v), n + 1, (s, d)
                 continue
-            if prev is None or self._within(d - prev[1], s - prev[0]):
+            if self.connected and prev is not None and \
+                    self._within(d - prev[1], s - prev[0]):
                 chosen = (base + math.copysign(self.max_rate * dt, d - base), v)  # towards it
             elif n == 0:
-                chosen, n = (d, v), 1            # the stream itself jumps: the judge's
+                return d, v, 1, True             # the stream itself jumps: the judge's
             break
-        return chosen[0], chosen[1], n
+        return chosen[0], chosen[1], n, False
 
     def _pair(self, pose, stamp, judge: Optional[Judge]) -> List[Pair]:
         if self.delta is None:
             self.without_delta += 1            # no delta yet: nothing can be solved
             return []
-        d, v, n = self._propose(stamp)
+        d, v, n, jump = self._propose(stamp)
         pair = Pair(pose, d, v, stamp)
         self.behind = abs(self.delta[0] - d)
         self.behind_pairs += self.behind > 0.0
@@ -170,6 +199,10 @@ class SetpointPairing:
             for _ in range(n):
                 self.reached = self.trail.popleft()[:2]
             self.out = (stamp, d, v)
+            self.connected = self.connected or n > 0
+        elif jump:                             # refused: passed, not followed
+            self.reached = self.trail.popleft()[:2]
+            self.connected = False
         return [pair]
 
     def _release(self, judge: Optional[Judge], until_stamp: Optional[int] = None) -> List[Pair]:
@@ -208,6 +241,8 @@ class SetpointPairing:
     def on_delta(self, delta: float, velocity: float, stamp_ns: int,
                  judge: Optional[Judge] = None) -> List[Pair]:
         """Take a delta setpoint; return the pairs to solve now, in stamp order."""
+        if self._older(stamp_ns):
+            return []                          # out of order (the manager's stream is not)
         if any(stamp == stamp_ns for _, stamp in self.pending):
             out = self._release(judge, stamp_ns)   # their deltas were lost: the latest
             self._take(stamp_ns, (delta, velocity))
@@ -218,9 +253,6 @@ class SetpointPairing:
                 self.dropped += 1              # out of order (the manager's is not), or 1 s
                 return []                      # ahead of the poses (too old when they come)
             self.early.append((stamp_ns, (delta, velocity)))
-            return []
-        if self.trail and stamp_ns < self.trail[-1][0]:
-            self.dropped += 1                  # out of order
             return []
         self._take(stamp_ns, (delta, velocity))   # for a pose already sent: the next one's
         if stamp_ns == self.pose_stamps[-1]:
