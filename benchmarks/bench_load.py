@@ -67,8 +67,6 @@ def main(argv=None):
     from bench_monitor import LeanMonitor
     from geometry_msgs.msg import PoseStamped
     import rclpy
-    from rclpy.parameter import Parameter
-    from rcl_interfaces.srv import SetParameters
     from sensor_msgs.msg import JointState
     from std_srvs.srv import Trigger
 
@@ -112,14 +110,11 @@ def main(argv=None):
             node.create_subscription(PoseStamped, '/ee_pose_setpoint', on_pose, RECORD_QOS)
             node.create_subscription(JointState, '/actuator_setpoints', on_act, RECORD_QOS)
         start = node.create_client(Trigger, '/trajectory_planner/start')
-        set_planner = node.create_client(SetParameters, '/trajectory_planner/set_parameters')
 
         def set_rate(hz):
-            req = SetParameters.Request()
-            req.parameters = [Parameter('rate_hz', value=float(hz)).to_parameter_msg()]
-            res = mon.call(set_planner, req).results[0]
-            if not res.successful:
-                raise RuntimeError(f'rate_hz {hz} refused: {res.reason}')
+            ok, why = mon.set_parameter('trajectory_planner', 'rate_hz', float(hz))
+            if not ok:
+                raise RuntimeError(f'rate_hz {hz} refused: {why}')
 
         def tally():
             """Read the counters when the last setpoint went through all three (at 1 Hz)."""
@@ -130,20 +125,23 @@ def main(argv=None):
                     'mock_driver': ('command_stamps', 'last_command_stamp_ns')}
 
             def agreed():
+                """Return the counters if fresh and at the same last setpoint, else None."""
                 if any(mon.diag_at.get(n, 0.0) <= t for n in keys):
-                    return False
+                    return None
                 c = {f'{n}.{k}': int(mon.diag[n][k]) for n, ks in keys.items() for k in ks}
-                return (c['trajectory_planner.last_stamp_ns'] ==
+                same = (c['trajectory_planner.last_stamp_ns'] ==
                         c['kinematics.last_pose_stamp_ns'] ==
-                        c['kinematics.last_published_stamp_ns'] and
                         c['kinematics.last_published_stamp_ns'] ==
-                        c['mock_driver.last_command_stamp_ns'] and c)
+                        c['mock_driver.last_command_stamp_ns'])
+                return c if same else None
             for _ in range(4):         # the 1 Hz timers keep their phases: a new tick timer
                 deadline = time.monotonic() + 6.0           # if they never agree
-                while time.monotonic() < deadline and not agreed():
+                counts = agreed()
+                while counts is None and time.monotonic() < deadline:
                     mon.spin_once()
-                if agreed():
-                    return agreed()
+                    counts = agreed()
+                if counts is not None:
+                    return counts
                 set_rate(SLOW_HZ)
                 t = time.monotonic()
             raise TimeoutError('the counters of planner, kinematics and driver never agreed on '

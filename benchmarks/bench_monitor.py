@@ -11,8 +11,10 @@ down so that its Fast DDS segments can be removed. Import it after
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.srv import SetParameters
 import rclpy
 from rclpy.experimental import EventsExecutor
+from rclpy.parameter import Parameter
 from rrr_redundancy.nodes.common import LATCHED_QOS
 from rrr_redundancy.runtime.messages import status_values
 from std_msgs.msg import String
@@ -26,6 +28,7 @@ class LeanMonitor:
         self.planner = None            # the latest /trajectory_planner/state
         self.diag = {}                 # node name -> its latest diagnostic values
         self.diag_at = {}              # node name -> when they came (time.monotonic())
+        self.param_clients = {}        # node name -> its SetParameters client
         self.node = rclpy.create_node(name)
         self.executor = EventsExecutor()
         self.executor.add_node(self.node)
@@ -60,6 +63,16 @@ class LeanMonitor:
         future = client.call_async(request)
         self.spin_until(future.done, timeout, f'answer of {client.srv_name}')
         return future.result()
+
+    def set_parameter(self, node, name, value):
+        """Set one parameter of /<node>; return (successful, reason)."""
+        if node not in self.param_clients:
+            self.param_clients[node] = self.node.create_client(
+                SetParameters, f'/{node}/set_parameters')
+        req = SetParameters.Request()
+        req.parameters = [Parameter(name, value=value).to_parameter_msg()]
+        res = self.call(self.param_clients[node], req).results[0]
+        return res.successful, res.reason
 
     def close(self):
         """Shut the executor down (it keeps the participant alive) and destroy the node."""

@@ -44,9 +44,7 @@ def main(argv=None):
 
     from bench_monitor import LeanMonitor
     from geometry_msgs.msg import PoseStamped
-    from rcl_interfaces.srv import SetParameters
     import rclpy
-    from rclpy.parameter import Parameter
     from sensor_msgs.msg import JointState
     from std_srvs.srv import Trigger
 
@@ -86,15 +84,12 @@ def main(argv=None):
             node.create_subscription(JointState, '/actuator_setpoints', on_act, RECORD_QOS)
         start = node.create_client(Trigger, '/trajectory_planner/start')
         reset = node.create_client(Trigger, '/mock_driver/reset_statistics')
-        setp = node.create_client(SetParameters, '/redundancy_manager/set_parameters')
         spin_until, call = mon.spin_until, mon.call
         spin_until(lambda: mon.planner is not None and 'mock_driver' in mon.diag, 30.0,
                    'the suite')
         pids = dict(zip(group.names, (pr.pid for pr in group.procs)))
         for strategy in args.strategies:
-            req = SetParameters.Request()
-            req.parameters = [Parameter('strategy', value=strategy).to_parameter_msg()]
-            assert call(setp, req).results[0].successful
+            assert mon.set_parameter('redundancy_manager', 'strategy', strategy)[0]
             spin_until(lambda: mon.planner.split()[0] in ('idle', 'done'), 30.0, 'idle')
             deadline = time.monotonic() + 1.0
             spin_until(lambda: time.monotonic() > deadline, 2.0, 'settle')

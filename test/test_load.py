@@ -25,17 +25,22 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_thirty_seconds_at_one_kilohertz(tmp_path):
+def _bench_load(tmp_path, *args):
+    """Run bench_load.py with ``args``; return (its JSON figures, a report, its exit code)."""
     if not os.environ.get('ROS_DOMAIN_ID'):
         pytest.skip('ROS_DOMAIN_ID is not set: run the node tests with scripts/run-tests.sh')
     out = tmp_path / 'load.json'
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     proc = subprocess.run([sys.executable, str(ROOT / 'benchmarks' / 'bench_load.py'),
-                           '--duration', '30', '--window', '5', '--json', str(out)],
+                           '--window', '5', '--json', str(out), *args],
                           env=env, capture_output=True, text=True, timeout=180)
     assert out.exists(), proc.stderr[-3000:]
-    res = json.loads(out.read_text(encoding='utf-8'))
-    report = proc.stdout + proc.stderr[-2000:]
+    return (json.loads(out.read_text(encoding='utf-8')), proc.stdout + proc.stderr[-2000:],
+            proc.returncode)
+
+
+def test_thirty_seconds_at_one_kilohertz(tmp_path):
+    res, report, returncode = _bench_load(tmp_path, '--duration', '30')
     assert res['audit'] == [], report
     total = sum(w['pose_setpoints'] for w in res['windows'])
     assert res['lost'] <= (res['refused'] or 0), report          # nothing vanished
@@ -44,22 +49,13 @@ def test_thirty_seconds_at_one_kilohertz(tmp_path):
     p50 = [w['latency_ms_p50'] for w in res['windows']]
     assert len(p50) >= 6, report
     assert statistics.median(p50[-3:]) <= 2.0 * statistics.median(p50[:3]) + 2.0, report
-    assert proc.returncode in (0, 1), report      # 1: something was refused (checked above)
+    assert returncode in (0, 1), report           # 1: something was refused (checked above)
 
 
 def test_the_counters_observer_accounts_for_every_setpoint(tmp_path):
     """``--observer counters``, continuous strategy, 15 s: the exact tally adds up."""
-    if not os.environ.get('ROS_DOMAIN_ID'):
-        pytest.skip('ROS_DOMAIN_ID is not set: run the node tests with scripts/run-tests.sh')
-    out = tmp_path / 'load.json'
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    proc = subprocess.run([sys.executable, str(ROOT / 'benchmarks' / 'bench_load.py'),
-                           '--duration', '15', '--window', '5', '--observer', 'counters',
-                           '--strategy', 'continuous', '--json', str(out)],
-                          env=env, capture_output=True, text=True, timeout=180)
-    assert out.exists(), proc.stderr[-3000:]
-    res = json.loads(out.read_text(encoding='utf-8'))
-    report = proc.stdout + proc.stderr[-2000:]
+    res, report, returncode = _bench_load(tmp_path, '--duration', '15', '--observer',
+                                          'counters', '--strategy', 'continuous')
     acc = res['accounts']
     assert acc['pose_setpoints'] >= 10_000, report       # 1 kHz for 15 s, warm-up included
     assert acc['vanished_before_kinematics'] == 0, report
@@ -67,4 +63,4 @@ def test_the_counters_observer_accounts_for_every_setpoint(tmp_path):
     assert acc['not_published_by_kinematics'] <= acc['kinematics_refusals'], report
     assert res['lost'] == acc['not_published_by_kinematics'], report
     assert res['lost'] <= 0.005 * acc['pose_setpoints'], report
-    assert proc.returncode in (0, 1), report
+    assert returncode in (0, 1), report

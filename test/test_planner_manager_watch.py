@@ -32,15 +32,20 @@ def _silent(node, seconds=0.6):
     node.check_manager()
 
 
+def _silent_at_the_start(node, shown):
+    """Start with the manager showing ``shown``; it falls silent, comes back showing it."""
+    _heartbeat(node, shown)
+    assert node.core.start()[0]
+    _silent(node)
+    assert node.core.held
+    _heartbeat(node, shown)
+    assert node.core.held                          # not executing the run yet: still held
+
+
 def test_a_late_manager_that_comes_back_before_seeing_the_start_is_waited_for(planner):
     # the manager was busy (planning) when the run started: it falls silent, comes back
     # still showing the previous run's end, then reconfigures: only then the planner resumes
-    _heartbeat(planner, 'done')
-    assert planner.core.start()[0]
-    _silent(planner)
-    assert planner.core.held
-    _heartbeat(planner, 'done')
-    assert planner.core.held                       # not executing the run yet: still held
+    _silent_at_the_start(planner, 'done')
     _heartbeat(planner, 'reconfiguring 0')
     assert not planner.core.held                   # it executes the run: resumed
 
@@ -48,12 +53,7 @@ def test_a_late_manager_that_comes_back_before_seeing_the_start_is_waited_for(pl
 def test_a_manager_back_in_a_fault_is_resumed_only_by_its_reset(planner):
     # a restarted manager shows idle, then faults (it started during a run); its recovery
     # (reset) reconfigures before it resumes the planner itself: the planner must not
-    _heartbeat(planner, 'idle')
-    assert planner.core.start()[0]
-    _silent(planner)
-    assert planner.core.held
-    _heartbeat(planner, 'idle')
-    assert planner.core.held
+    _silent_at_the_start(planner, 'idle')
     _heartbeat(planner, 'fault the manager started during a run (planner held 0); reset to '
                         'recover |')
     assert planner.core.held

@@ -133,7 +133,7 @@ class Kinematics(ParamNode):
             return
         self.pose_dog.feed(now)
         unpaired = self.pairing.without_delta
-        self.pairing.on_pose(pose, stamp, self.judge)
+        self.pairing.on_pose(pose, stamp, lambda pair: self.judge(pair, now))
         if self.pairing.without_delta != unpaired:   # no delta setpoint has come yet
             self.refuse('no /delta_setpoint received yet (the redundancy manager commands '
                         'delta): holding')
@@ -150,8 +150,10 @@ class Kinematics(ParamNode):
             self.refuse(f'/delta_setpoint delta = {delta!r} m (velocity {velocity!r} m/s) is '
                         f'non-finite or outside the stroke [{lo}, {hi}] m')
             return
-        self.delta_dog.feed(self.now_ns())
-        self.pairing.on_delta(delta, velocity, to_ns(msg.header.stamp), self.judge)
+        now = self.now_ns()
+        self.delta_dog.feed(now)
+        self.pairing.on_delta(delta, velocity, to_ns(msg.header.stamp),
+                              lambda pair: self.judge(pair, now))
 
     def on_joints(self, msg: JointState):
         """Feed the state watchdog (the driver is alive)."""
@@ -183,9 +185,9 @@ class Kinematics(ParamNode):
                    f'{self.delta_dog.timeout:g} s): holding'
         return ''
 
-    def judge(self, pair) -> bool:
-        """Run the gate on a pair; publish the actuator setpoint if it passes."""
-        why = self.holding(self.now_ns())
+    def judge(self, pair, now: int) -> bool:
+        """Run the gate on a pair (now: ns); publish the actuator setpoint if it passes."""
+        why = self.holding(now)
         if why:
             self.refuse(why)
             return False

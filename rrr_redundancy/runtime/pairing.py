@@ -153,9 +153,13 @@ class SetpointPairing:
             return True
         return False
 
-    def _within(self, step: float, dt_ns: int) -> bool:
-        dt = min(max(dt_ns, 0) * 1e-9, self.max_dt)
-        return abs(step) <= self.max_rate * dt * (1.0 + REL_TOL) + ABS_TOL
+    def _reach(self, dt_ns: int) -> float:
+        """Return how far (m) delta may move in a stamp difference (capped at max_dt)."""
+        return self.max_rate * min(max(dt_ns, 0) * 1e-9, self.max_dt)
+
+    @staticmethod
+    def _within(step: float, reach: float) -> bool:
+        return abs(step) <= reach * (1.0 + REL_TOL) + ABS_TOL
 
     def _propose(self, stamp: int) -> Tuple[float, float, int, bool]:
         """
@@ -169,19 +173,17 @@ class SetpointPairing:
             if n == 0:
                 return (*((self.out[1], self.out[2]) if self.out else self.delta), 0, False)
             return self.trail[n - 1][1], self.trail[n - 1][2], n, False
-        base = self.out[1]
-        dt = min(max(stamp - self.out[0], 0) * 1e-9, self.max_dt)
-        allowed = self.max_rate * dt * (1.0 + REL_TOL) + ABS_TOL
+        base, reach = self.out[1], self._reach(stamp - self.out[0])
         chosen, n, prev = (base, self.out[2]), 0, self.reached
         for s, d, v in self.trail:
             if s > stamp:
                 break                            # for a later pose
-            if abs(d - base) <= allowed:
+            if self._within(d - base, reach):
                 chosen, n, prev = (d, v), n + 1, (s, d)
                 continue
             if self.connected and prev is not None and \
-                    self._within(d - prev[1], s - prev[0]):
-                chosen = (base + math.copysign(self.max_rate * dt, d - base), v)  # towards it
+                    self._within(d - prev[1], self._reach(s - prev[0])):
+                chosen = (base + math.copysign(reach, d - base), v)  # towards it
             elif n == 0:
                 return d, v, 1, True             # the stream itself jumps: the judge's
             break
