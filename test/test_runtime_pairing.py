@@ -378,3 +378,17 @@ def test_an_out_of_order_delta_for_a_waiting_pose_is_dropped():
     p.on_pose(pose(3), 3 * MS)
     assert [x.stamp_ns for x in p.on_delta(3e-3, 1.0, 3 * MS)] == [2 * MS, 3 * MS]
     assert p.on_delta(2e-3, 1.0, 2 * MS) == [] and p.dropped == 1
+
+
+def test_a_lasting_jump_at_rest_is_refused_until_the_step_gate_allows_it():
+    """A 0.2 m jump in 1 ms, then delta at rest at 10 Hz: proposed again, never ramped."""
+    p = SetpointPairing(max_wait_ns=5 * MS, max_rate=3.0, max_dt=0.1)
+    published = []
+    judge = _gate_judge(published)
+    for k in range(400):
+        if k <= 100 or k % 100 == 0:
+            p.on_delta(0.0 if k < 100 else 0.2, 0.0, k * MS, judge)
+        p.on_pose(pose(k), k * MS, judge)
+    assert {x.delta for x in published} == {0.0, 0.2}
+    first = next(x for x in published if x.delta == 0.2)
+    assert 100 * MS < first.stamp_ns < 200 * MS      # after 0.2 / 3 - slack of refusals

@@ -30,11 +30,12 @@ two consecutive setpoints of the manager, if the manager's own step between them
 ``max_rate`` times their stamp difference (so a gap in the manager's stream, ticks the
 planner skipped, is crossed at the velocity limit instead of in one step). A step of the
 manager's stream that itself exceeds the limit (over its stamps, capped at ``max_dt``) is
-passed on as it is, for the judge: refused, that setpoint is passed over, and the catch-up
-moves on along the stream only from a setpoint accepted after it (so neither a glitch nor
-a lasting jump of the stream is smoothed into a ramp; a lasting one is refused until the
-step gate allows the step itself). The pair carries the velocity of the manager's setpoint
-it goes towards. Consecutive equal delta setpoints (at rest) are kept as one. So a burst of
+passed on as it is, for the judge: refused, it is proposed again while it is the manager's
+latest (a lasting jump: refused until the step gate allows the step itself) and passed over
+once a later one has come (a glitch), and the catch-up moves on along the stream only from
+a setpoint accepted after it (neither is smoothed into a ramp). The pair carries the
+velocity of the manager's setpoint it goes towards. Consecutive equal delta setpoints (at
+rest) are kept as one, with the stamp of the first. So a burst of
 late delta setpoints never makes delta jump; while the manager's delta moves faster than
 half the limit the lag stays until it slows down, at the latest at the end of its move.
 
@@ -106,6 +107,7 @@ class SetpointPairing:
         # catch-up may move on along the stream (not after a refused jump, a lost history)
         self.out: Optional[Tuple[int, float, float]] = None
         self.connected = False
+        self.refused_jump = False   # the trail's only setpoint is a jump the judge refused
         # delta setpoints dropped: out of order, 1 s ahead of the poses, or forgotten from
         # the trail (2 s without an accepted pair, e.g. a watchdog hold)
         self.dropped = 0
@@ -137,9 +139,12 @@ class SetpointPairing:
     def _take(self, stamp: int, delta: Tuple[float, float]):
         """Make ``delta`` (delta m, velocity m/s), stamped ``stamp``, the latest setpoint."""
         self.delta, self.newest = delta, stamp
+        if self.refused_jump and self.trail[0][1:] != delta:
+            self.reached = self.trail.popleft()[:2]   # the jump did not last: passed over
+            self.refused_jump = False
         if self.trail and self.trail[-1][1:] == delta:
-            self.trail[-1] = (stamp, *delta)   # the same again (at rest): one sample
-            return
+            return                             # the same again (at rest): one sample, the
+                                               # stamp of its first (the step to it)
         if len(self.trail) >= MAX_TRAIL:
             self.reached = self.trail.popleft()[:2]
             self.connected = False             # the way from the last pair is forgotten
@@ -202,9 +207,13 @@ class SetpointPairing:
                 self.reached = self.trail.popleft()[:2]
             self.out = (stamp, d, v)
             self.connected = self.connected or n > 0
-        elif jump:                             # refused: passed, not followed
-            self.reached = self.trail.popleft()[:2]
+            self.refused_jump = False
+        elif jump:                             # refused: never followed from here
             self.connected = False
+            if len(self.trail) > 1:            # the stream went on: passed over
+                self.reached = self.trail.popleft()[:2]
+            else:                              # proposed again while it is the latest
+                self.refused_jump = True
         return [pair]
 
     def _release(self, judge: Optional[Judge], until_stamp: Optional[int] = None) -> List[Pair]:
