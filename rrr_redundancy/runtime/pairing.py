@@ -143,8 +143,7 @@ class SetpointPairing:
             self.reached = self.trail.popleft()[:2]   # the jump did not last: passed over
             self.refused_jump = False
         if self.trail and self.trail[-1][1:] == delta:
-            return                             # the same again (at rest): one sample, the
-                                               # stamp of its first (the step to it)
+            return        # the same again (at rest): one sample, stamped as the first
         if len(self.trail) >= MAX_TRAIL:
             self.reached = self.trail.popleft()[:2]
             self.connected = False             # the way from the last pair is forgotten
