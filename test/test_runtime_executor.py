@@ -151,3 +151,35 @@ def test_a_reconfiguration_starts_with_the_first_tick_after_the_planning(setup, 
     for stamp, d, v in moving:
         ref = move.at(min((stamp - lag) * 1e-9, move.duration))
         assert d == pytest.approx(float(ref[0])) and v == pytest.approx(float(ref[1]))
+
+
+def test_a_reconfiguration_started_from_a_queue_of_ticks_starts_after_the_queue(setup):
+    """The manager stalls 0.5 s as the run starts: the queued ticks hold delta, then it moves."""
+    mech, act, traj = setup
+    now = [0]
+    ex = PlanExecutor(mech, act, 'discrete', clock=lambda: now[0])
+    ex.set_trajectory(traj)
+    ex.on_measured(0.0, 0.0)
+    latency, stall = 100_000, 500_000_000
+    for i in range(50):                              # on time: idle ticks
+        stamp = i * 2_000_000
+        now[0] = stamp + latency
+        ex.on_clock(stamp, 0.0, 0, 0.0, 'idle', now[0])
+    cmds = []
+    for i in range(50, 600):                         # started at 100 ms; taken from 600 ms on
+        stamp = i * 2_000_000
+        now[0] = max(stamp + latency, 100_000_000 + stall + (i - 50) * 10_000)
+        cmd = ex.on_clock(stamp, 0.0, 0, 0.0, 'waiting_at_vertex 0', now[0])
+        if cmd is not None:
+            cmds.append((stamp, cmd.delta, cmd.velocity))
+        if i == 50:
+            move = ex.move
+            assert ex.phase == 'reconfiguring' and abs(move.distance) > 1e-3
+        if ex.move_t0 is not None and i < 600:
+            t0 = ex.move_t0
+    backlog = [c for c in cmds if c[0] < 100_000_000 + stall]
+    assert backlog and all(d == move.start and v == 0.0 for _, d, v in backlog)
+    assert t0 >= 100_000_000 + stall
+    moved = [c for c in cmds if c[0] >= t0]
+    assert moved and any(v != 0.0 for _, _, v in moved)
+    assert ex.fault is None

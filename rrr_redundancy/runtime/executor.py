@@ -11,8 +11,10 @@ Protocol (see docs/nodes.md): the planner waits at every vertex k that is not gr
   (k = 0) or a strategy change is pending (the change takes effect there), with the
   commanded delta as the current one. A reconfiguration of the plan at k is commanded as the
   time-optimal rest-to-rest move, sampled at the stamps of the planner's clock ticks (the pose
-  is held exactly meanwhile) from the first tick stamped after the plan was ready (``clock``
-  measures the planning time; the ticks queued meanwhile hold delta at rest); then the
+  is held exactly meanwhile) from the first tick stamped after the plan was ready (``clock``,
+  the receipt times' now, is taken to the stamps' time base by the smallest recent
+  difference between a tick's receipt and its stamp: the ticks queued while the manager was
+  busy, planning or stalled, hold delta at rest); then the
   executor waits until the measured delta has settled within ``settle_tol`` (and
   ``settle_vel_tol``) on ``settle_count`` consecutive measurements, and only then asks to
   grant vertex k.
@@ -86,6 +88,10 @@ def check_strategy(name: str) -> Optional[str]:
     return None
 
 
+#: how fast the estimate of the clock ticks' offset may rise (s per s of stamps)
+OFFSET_RISE = 1e-3
+
+
 class PlanExecutor:
     """State machine of the redundancy manager (idle, reconfiguring, settling, moving...)."""
 
@@ -136,6 +142,9 @@ class PlanExecutor:
         self.measured: Optional[Tuple[float, float]] = None
         self.measured_ns: Optional[int] = None
         self.clock_ns: Optional[int] = None       # receipt time of the last clock tick
+        # receipt minus stamp of the clock ticks, at least (the clock offset and the latency):
+        # the running minimum, rising by OFFSET_RISE to follow a changed offset
+        self.offset_ns: Optional[int] = None
         self.t_motion = 0.0                       # motion time of the last clock tick
         self.planner_state: Optional[str] = None
         self.want_hold = False                    # ask the planner to hold
@@ -388,18 +397,18 @@ class PlanExecutor:
         """
         Command the rest-to-rest move of delta from the commanded value to ``end`` (m).
 
-        The move starts at the first clock tick stamped at or after the last tick's stamp plus
-        the time since its receipt (``clock``, read after the planning: the planning time, in
-        the stamps' time base whatever the offset between the two clocks): the ticks queued
-        meanwhile are answered with delta at rest, so delta never starts moving with
+        The move starts at the first clock tick stamped at or after now (``clock``, read after
+        the planning, minus the ticks' offset: in the stamps' time base whatever the offset
+        between the two clocks, and whatever the queue of ticks not yet taken): the ticks
+        queued meanwhile are answered with delta at rest, so delta never starts moving with
         setpoints that are already late (the kinematics node would see them arrive in a
-        burst, faster than the move).
+        burst, faster than the move, and the settling would be timed in their stamps).
         """
         self.move = self.actuator.move(self.delta_cmd, end)
         self.move_t0 = None
         self.move_not_before = None
-        if self.clock is not None and self.last_stamp is not None and self.clock_ns is not None:
-            self.move_not_before = self.last_stamp + max(self.clock() - self.clock_ns, 0)
+        if self.clock is not None and self.offset_ns is not None:
+            self.move_not_before = self.clock() - self.offset_ns
         self.phase = 'reconfiguring'
 
     def _settling(self, now_ns: Optional[int]):
@@ -434,6 +443,11 @@ class PlanExecutor:
         ``state`` is the planner's state at the tick: a change is taken as a state event first
         (the tick may arrive before the state message).
         """
+        if receipt_ns is not None:
+            off = receipt_ns - stamp_ns
+            rise = 0 if self.last_stamp is None else \
+                int(max(stamp_ns - self.last_stamp, 0) * OFFSET_RISE)
+            self.offset_ns = off if self.offset_ns is None else min(self.offset_ns + rise, off)
         self.last_stamp = stamp_ns
         self.clock_ns = stamp_ns if receipt_ns is None else receipt_ns
         self.t_motion = t_motion
