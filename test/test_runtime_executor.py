@@ -175,11 +175,10 @@ def test_a_reconfiguration_started_from_a_queue_of_ticks_starts_after_the_queue(
         if i == 50:
             move = ex.move
             assert ex.phase == 'reconfiguring' and abs(move.distance) > 1e-3
-        if ex.move_t0 is not None and i < 600:
-            t0 = ex.move_t0
     backlog = [c for c in cmds if c[0] < 100_000_000 + stall]
     assert backlog and all(d == move.start and v == 0.0 for _, d, v in backlog)
-    assert t0 >= 100_000_000 + stall
+    t0 = ex.move_t0                                  # (kept while settling)
+    assert t0 is not None and t0 >= 100_000_000 + stall
     moved = [c for c in cmds if c[0] >= t0]
     assert moved and any(v != 0.0 for _, _, v in moved)
     assert ex.fault is None
