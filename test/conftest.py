@@ -23,12 +23,15 @@ def ros_context():
     """Yield a private, initialized rclpy context (shut down afterwards)."""
     _require_ros_env()
     import rclpy
+    from rrr_redundancy.nodes.processes import fastdds_segments, remove_unused_segments
+    before = fastdds_segments()
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     try:
         yield ctx
     finally:
         rclpy.try_shutdown(context=ctx)
+        remove_unused_segments(before)   # this process's own, unmapped by now
 
 
 @pytest.fixture(scope='module')

@@ -9,20 +9,20 @@ from conftest import _require_ros_env
 
 def test_sigkilled_node_segments_are_removed(tmp_path):
     _require_ros_env()
-    from rrr_redundancy.nodes.processes import (_fastdds_segments, _mapped_segments,
+    from rrr_redundancy.nodes.processes import (fastdds_segments, _mapped_segments,
                                                 ProcessGroup)
-    before = _fastdds_segments()
+    before = fastdds_segments()
     group = ProcessGroup(log_dir=str(tmp_path))
     try:
         proc = group.start('kinematics')
         deadline = time.monotonic() + 20.0
-        while not (_fastdds_segments() - before) and time.monotonic() < deadline:
+        while not (fastdds_segments() - before) and time.monotonic() < deadline:
             time.sleep(0.1)
-        assert _fastdds_segments() - before, 'the node created no segment'
+        assert fastdds_segments() - before, 'the node created no segment'
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(10.0)
     finally:
         group.stop()
     # new segments still in use belong to other live processes (e.g. a concurrent test run)
-    left = _fastdds_segments() - before - _mapped_segments()
+    left = fastdds_segments() - before - _mapped_segments()
     assert not left, left

@@ -31,7 +31,8 @@ NODE_MODULES = {
 }
 
 
-def _fastdds_segments():
+def fastdds_segments():
+    """Return the names of the Fast DDS segments in /dev/shm now."""
     try:
         return {p.name for p in SHM.iterdir() if 'fastrtps' in p.name or 'fastdds' in p.name}
     except OSError:
@@ -109,6 +110,22 @@ def ros_args(params: Optional[Dict[str, object]] = None, params_file: Optional[s
     return out
 
 
+def remove_unused_segments(before):
+    """Remove the Fast DDS segments not in ``before`` that no live process uses; return them."""
+    new = fastdds_segments() - set(before)
+    if not new:
+        return []
+    used = _mapped_segments()
+    removed = []
+    for name in sorted(new - used):
+        try:
+            (SHM / name).unlink()
+            removed.append(name)
+        except OSError:
+            pass
+    return removed
+
+
 class ProcessGroup:
     """Node processes started together, stopped and cleaned up together."""
 
@@ -119,7 +136,7 @@ class ProcessGroup:
         self.env = dict(os.environ if env is None else env)
         self.env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
         self.env.setdefault('PYTHONUNBUFFERED', '1')
-        self.shm_before = _fastdds_segments()
+        self.shm_before = fastdds_segments()
         self.logs = {}
         self.killed: List[subprocess.Popen] = []
 
@@ -193,18 +210,7 @@ class ProcessGroup:
 
     def cleanup_shm(self):
         """Remove Fast DDS segments created since start that no live process uses."""
-        new = _fastdds_segments() - self.shm_before
-        if not new:
-            return []
-        used = _mapped_segments()
-        removed = []
-        for name in sorted(new - used):
-            try:
-                (SHM / name).unlink()
-                removed.append(name)
-            except OSError:
-                pass
-        return removed
+        return remove_unused_segments(self.shm_before)
 
     def __enter__(self):
         return self
