@@ -262,7 +262,7 @@ def test_verify_plan_refuses_a_heuristic_that_runs_into_a_singularity():
                          ids=['hard', 'central+40'])
 def test_delta_profiles_respect_the_limits_up_to_every_vertex(name, tri):
     """The full knot profile of each segment (end included) and rest before every move."""
-    from rrr_redundancy.strategies import _check_dynamics
+    from rrr_redundancy.strategies.simulation import _check_dynamics
     problem = Problem(MECH, tri)
     plan = get_strategy(name).plan(problem)
     _check_dynamics(problem, plan)
@@ -280,7 +280,7 @@ def test_delta_profiles_respect_the_limits_up_to_every_vertex(name, tri):
 def test_a_combined_delta_and_phi_move_follows_the_checked_straight_path():
     from rrr_redundancy.strategies import Reconfiguration
     rec = Reconfiguration(1, (0.5, 0.4), 0.1, 0.4, 0.2, -0.5, 0.0, False, 3.0, 15.0, 3.0, 15.0)
-    from rrr_redundancy.strategies import _common_profile
+    from rrr_redundancy.strategies.plan import _common_profile
     prof = _common_profile(0.1, 0.4, 0.2, -0.5, 3.0, 15.0, 3.0, 15.0)
     t = np.linspace(0.0, prof.duration, 801)
     d, v, p = rec.at(t)

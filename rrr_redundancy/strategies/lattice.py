@@ -1,0 +1,224 @@
+"""
+Lattice dynamic programming of the continuous strategies.
+
+:class:`_Lattice` tabulates gamma on an exact time/delta lattice of bounded-acceleration
+motions and finds the minimax-optimal path through it (``continuous_optimal``,
+``semi_continuous_optimal``); its pointwise optimum is the target of the paper-style trackers.
+:func:`_segments_from_path` turns a lattice or tracker path into segment plans.
+
+The ``problem`` arguments are :class:`~rrr_redundancy.strategies.problem.Problem` objects,
+not imported here: :mod:`.problem` imports this module to build its lattice, and the
+dependency goes that one way only.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple, Optional
+
+import numpy as np
+
+from .options import StrategyError
+from .plan import SegmentPlan
+
+
+class _Lattice:
+    """
+    Exact lattice of bounded-acceleration delta motions (for the continuous strategies).
+
+    Time step ``dt``; delta grid step ``h = a_max dt^2 / 2``; velocity step ``a_max dt``. With
+    the acceleration constant at -a_max, 0 or +a_max over each step, a state (i, j) (delta
+    ``lo + i h``, velocity ``j a_max dt``) goes to (i + 2j + a, j + a), a in {-1, 0, 1}: every
+    lattice path is a motion within the limits, and gamma is tabulated on the grid (inf where
+    infeasible).
+    """
+
+    def __init__(self, problem, start_segment=0):
+        traj = problem.trajectory
+        act = problem.actuator
+        dt = problem.options.lattice_dt
+        if len(np.unique(traj.phi[start_segment:])) > 1:
+            raise StrategyError(f'trajectory {traj.name!r}: the continuous strategies need one '
+                                f'orientation for the whole path, got '
+                                f'{np.degrees(traj.phi).round(3).tolist()} deg per segment')
+        self.start_segment = start_segment
+        durations = traj.durations[start_segment:]
+        ticks = durations / dt
+        if np.any(np.abs(ticks - np.round(ticks)) > 1e-6):
+            raise ValueError(f'trajectory {traj.name!r}: segment durations '
+                             f'{durations.tolist()} s are not multiples of '
+                             f'options.lattice_dt = {dt} s')
+        self.dt = dt
+        self.h = 0.5 * act.a_max * dt * dt
+        lo, hi = act.stroke
+        self.delta = lo + self.h * np.arange(int(math.floor((hi - lo) / self.h + 1e-9)) + 1)
+        self.jmax = int(math.floor(act.v_max / (act.a_max * dt) + 1e-9))
+        self.vstep = act.a_max * dt
+        #: lattice step index of every vertex from the start vertex on
+        self.k_vertex = np.concatenate([[0], np.cumsum(np.round(ticks).astype(int))])
+        self.t0 = float(traj.vertex_times[start_segment])
+        n_t = int(self.k_vertex[-1]) + 1
+        self.t = self.t0 + dt * np.arange(n_t)
+        self.pose = traj.at(self.t).pose
+        self.gamma = np.empty((n_t, len(self.delta)))
+        for k0 in range(0, n_t, 16):
+            sl = slice(k0, min(k0 + 16, n_t))
+            self.gamma[sl] = problem.feasible_gamma(self.pose[sl, None, :], self.delta[None, :])
+
+    def best_within(self, k: int, lo: float, hi: float) -> float:
+        """Return the lattice delta in [lo, hi] with the smallest gamma at step ``k``."""
+        inside = (self.delta >= lo) & (self.delta <= hi)
+        return float(self.delta[np.argmin(np.where(inside, self.gamma[k], np.inf))])
+
+    def pointwise_optimum(self):
+        """Return the pointwise optimal delta (n_t,): grid argmin with parabolic refinement."""
+        g = self.gamma
+        i = np.argmin(g, axis=1)
+        out = self.delta[i].copy()
+        rows = np.nonzero((i > 0) & (i < len(self.delta) - 1))[0]
+        if rows.size:
+            ii = i[rows]
+            y0, y1, y2 = g[rows, ii - 1], g[rows, ii], g[rows, ii + 1]
+            with np.errstate(invalid='ignore', divide='ignore'):
+                den = y0 - 2 * y1 + y2
+                off = np.where(np.isfinite(den) & (den > 0), 0.5 * (y0 - y2) / den, 0.0)
+            out[rows] += np.clip(off, -0.5, 0.5) * self.h
+        return out
+
+    def solve(self, free_reconfigurations: bool, start_delta: Optional[float] = None):
+        """
+        Return the minimax-optimal lattice path, or None if there is no feasible one.
+
+        Stage 1 minimizes the maximum of gamma over the samples; stage 2, among the paths that
+        reach it, the sum of gamma (so that the path is also good on average and does not
+        wander). ``start_delta`` fixes the start (else it is free: the initial reconfiguration
+        is not counted). Delta starts and ends at rest. Returns ``(g_star, path_i, path_j,
+        moves)`` with ``moves[k] = (i_from, i_to)`` for a reconfiguration at lattice step k.
+        """
+        g_star, _ = self._dp(free_reconfigurations, start_delta, None)
+        if not math.isfinite(g_star):
+            return None
+        _, path = self._dp(free_reconfigurations, start_delta, g_star * (1 + 1e-9))
+        return (g_star,) + path
+
+    def _dp(self, free, start_delta, bound):
+        nd, jm = len(self.delta), self.jmax
+        nj = 2 * jm + 1
+        n_t = len(self.t)
+        minimax = bound is None
+        g = self.gamma if minimax else np.where(self.gamma <= bound, self.gamma, np.inf)
+        value = np.full((nd, nj), np.inf)
+        if start_delta is None:
+            value[:, jm] = g[0]
+        else:
+            i0 = int(np.argmin(np.abs(self.delta - start_delta)))
+            value[i0, jm] = g[0, i0]
+        ii, jj = np.meshgrid(np.arange(nd), np.arange(nj) - jm, indexing='ij')
+        preds = []
+        for a in (-1, 0, 1):      # flat index of the predecessor of (i, j) under acceleration a
+            pi = ii - 2 * jj + a
+            pj = jj - a
+            ok = (pi >= 0) & (pi < nd) & (np.abs(pj) <= jm)
+            preds.append(np.where(ok, pi * nj + pj + jm, nd * nj))   # nd * nj: an inf sentinel
+        back = np.zeros((n_t, nd, nj), dtype=np.int8)
+        moves_src = {}
+        interior = {int(k) for k in self.k_vertex[1:-1]}
+        ext = np.full(nd * nj + 1, np.inf)
+        c0, c1, c2 = (np.empty((nd, nj)) for _ in range(3))
+        for k in range(1, n_t):
+            ext[:-1] = value.ravel()
+            np.take(ext, preds[0], out=c0)
+            np.take(ext, preds[1], out=c1)
+            np.take(ext, preds[2], out=c2)
+            choice = (c1 < c0).astype(np.int8)
+            best = np.minimum(c0, c1)
+            pick2 = c2 < best
+            choice[pick2] = 2
+            np.minimum(best, c2, out=best)
+            value = np.maximum(best, g[k][:, None]) if minimax else best + g[k][:, None]
+            back[k] = choice
+            if free and k in interior:
+                rest, src = _rest_moves(value[:, jm], g[k], minimax)
+                value[:, jm] = rest
+                moves_src[k] = src
+        final = value[:, jm]                     # delta at rest at the end
+        i = int(np.argmin(final))
+        best_val = float(final[i])
+        j = jm
+        path_i = np.empty(n_t, dtype=int)
+        path_j = np.empty(n_t, dtype=int)
+        moves = {}
+        for k in range(n_t - 1, -1, -1):
+            path_i[k], path_j[k] = i, j - jm
+            if k == 0:
+                break
+            if k in moves_src and j == jm and moves_src[k][i] != i:
+                moves[k] = (int(moves_src[k][i]), int(i))
+                i = int(moves_src[k][i])
+            a = int(back[k, i, j]) - 1
+            i, j = i - 2 * (j - jm) + a, j - a
+        return best_val, (path_i, path_j, moves)
+
+
+def _rest_moves(v_rest, g, minimax):
+    """
+    Return the value at rest after an optional move at a held pose, and its source index.
+
+    Minimax: ending at i' costs min over i of max(V(i), max of g between i and i') (a move
+    through an infeasible delta costs inf, so no move crosses a singularity). Sum: a move
+    within a feasible run of deltas costs one more sample of gamma.
+    """
+    nd = len(v_rest)
+    best = v_rest.copy()
+    src = np.arange(nd)
+    if minimax:
+        for order in (range(nd), range(nd - 1, -1, -1)):
+            run_v, run_s = np.inf, -1
+            for i in order:
+                if v_rest[i] < run_v:
+                    run_v, run_s = v_rest[i], i
+                run_v = max(run_v, g[i])
+                if run_v < best[i]:
+                    best[i], src[i] = run_v, run_s
+        return best, src
+    fin = np.isfinite(g)
+    comp = np.cumsum(~fin)
+    for c in np.unique(comp[fin]):
+        members = np.nonzero((comp == c) & fin)[0]
+        m = members[np.argmin(v_rest[members])]
+        cand = v_rest[m] + g[members]
+        better = cand < best[members]
+        best[members[better]] = cand[better]
+        src[members[better]] = m
+    return best, src
+
+
+def _segments_from_path(problem, lattice, start_segment, delta, velocity, moves,
+                        current_delta):
+    """Turn a lattice (or tracker) path into SegmentPlans with reconfigurations."""
+    traj = problem.trajectory
+    segs = []
+    for n, seg in enumerate(traj.segments[start_segment:]):
+        k0, k1 = int(lattice.k_vertex[n]), int(lattice.k_vertex[n + 1])
+        rec = None
+        if n == 0:
+            if abs(delta[0] - current_delta) > problem.options.switch_tol:
+                rec = problem.reconfiguration(seg.index, current_delta, float(delta[0]),
+                                              seg.phi, seg.phi, start_segment == 0)
+        elif k0 in moves:
+            rec = problem.reconfiguration(seg.index, moves[k0][0], moves[k0][1], seg.phi,
+                                          seg.phi, False)
+        kd = delta[k0:k1 + 1].astype(float).copy()
+        kv = velocity[k0:k1 + 1].astype(float).copy()
+        if k1 in moves:             # the segment ends before the next vertex's move
+            kd[-1], kv[-1] = moves[k1][0], 0.0
+        kt = lattice.t[k0:k1 + 1] - lattice.t[k0]
+        segs.append(SegmentPlan(seg.index, seg.phi, rec, kt, kd, kv))
+    return segs
+
+
+class _FineLattice(NamedTuple):
+    """The time grid of a tracker path: times (n,) in s and the step index of every vertex."""
+
+    t: np.ndarray
+    k_vertex: np.ndarray

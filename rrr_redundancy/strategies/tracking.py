@@ -1,0 +1,147 @@
+"""
+The continuous strategies: delta moves while the end-effector moves.
+
+``continuous_optimal`` and ``semi_continuous_optimal`` solve the lattice dynamic programming
+of :mod:`.lattice`; ``continuous`` and ``semi_continuous`` are the paper-style trackers of the
+pointwise optimum (heuristics: their plans may run into a singularity, see
+:func:`verify_plan`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .base import _start, Strategy
+from .lattice import _FineLattice, _segments_from_path
+from .options import StrategyError
+from .plan import Plan
+
+
+class ContinuousOptimal(Strategy):
+    """Globally optimal delta(t) within the actuator limits (lattice dynamic programming)."""
+
+    name = 'continuous_optimal'
+    free_reconfigurations = False
+
+    def plan(self, problem, start_segment=0, current_delta=None):
+        """Solve the lattice DP from ``start_segment``; the start delta is free."""
+        d = _start(problem, start_segment, current_delta)
+        lat = problem.lattice(start_segment)
+        lo, hi = problem.safe_interval(problem.trajectory.vertex_pose(start_segment), d)
+        sol = lat.solve(self.free_reconfigurations)
+        if sol is None:
+            raise StrategyError(f'{self.name}: no delta motion within the limits keeps the '
+                                f'trajectory feasible; refused')
+        g_star, pi, pj, moves = sol
+        d0 = lat.delta[pi[0]]
+        notes = [f'lattice optimum: max gamma {g_star * 1e3:.4f} mm on a {lat.dt * 1e3:.0f} ms '
+                 f'x {lat.h * 1e3:.2f} mm lattice']
+        if not lo <= d0 <= hi:
+            # the free start is beyond a singularity from the current delta: fix the start
+            start = lat.best_within(0, lo, hi)
+            sol = lat.solve(self.free_reconfigurations, start_delta=start)
+            if sol is None:
+                raise StrategyError(f'{self.name}: no feasible start reachable from delta = '
+                                    f'{d:.4f} m without crossing a singularity; refused')
+            g_star, pi, pj, moves = sol
+            notes.append(f'start fixed at delta = {start:.4f} m (the free optimum lies '
+                         f'beyond a singularity at the start pose)')
+        segs = _segments_from_path(problem, lat, start_segment, lat.delta[pi],
+                                   pj * lat.vstep, moves, d)
+        return Plan(self.name, segs, notes)
+
+
+class SemiContinuousOptimal(ContinuousOptimal):
+    """Optimal delta(t) plus free rest-to-rest reconfigurations at the vertices."""
+
+    name = 'semi_continuous_optimal'
+    free_reconfigurations = True
+
+
+class ContinuousTracking(Strategy):
+    """Paper-style: track the pointwise optimum of gamma within the v/a limits."""
+
+    name = 'continuous'
+    reconfigure_at_vertices = False
+
+    def plan(self, problem, start_segment=0, current_delta=None):
+        """Run a rate- and acceleration-limited tracker on the pointwise optimum."""
+        d = _start(problem, start_segment, current_delta)
+        lat = problem.lattice(start_segment)
+        act = problem.actuator
+        target = lat.pointwise_optimum()
+        lo, hi = problem.safe_interval(problem.trajectory.vertex_pose(start_segment), d)
+        first = float(target[0]) if lo <= target[0] <= hi else lat.best_within(0, lo, hi)
+        dt = problem.options.dt
+        sub = max(int(round(lat.dt / dt)), 1)
+        step = lat.dt / sub
+        n_t = len(lat.t)
+        t_fine = lat.t0 + step * np.arange((n_t - 1) * sub + 1)
+        r = np.interp(t_fine, lat.t, target)
+        rv = np.gradient(r, step)
+        pos = np.empty_like(t_fine)
+        vel = np.empty_like(t_fine)
+        x, v = first, 0.0
+        moves = {}
+        vertex_fine = {int(k) * sub: int(k) for k in lat.k_vertex[1:-1]}
+        a_max, v_max = act.a_max, act.v_max
+        s_lo, s_hi = act.stroke
+        # delta comes to rest where it may be reconfigured (every interior vertex for
+        # semi_continuous) and at the end: a reconfiguration is a rest-to-rest move
+        stops = sorted(set(vertex_fine) if self.reconfigure_at_vertices else set())
+        stops.append(len(t_fine) - 1)
+        for n in range(len(t_fine)):
+            if self.reconfigure_at_vertices and n in vertex_fine:
+                k = vertex_fine[n]
+                seg = problem.trajectory.segments[start_segment + list(lat.k_vertex).index(k)]
+                pose = problem.trajectory.vertex_pose(seg.index)
+                vlo, vhi = problem.safe_interval(pose, x)
+                want = target[k] if vlo <= target[k] <= vhi else lat.best_within(k, vlo, vhi)
+                if abs(want - x) > problem.options.switch_tol:
+                    moves[k] = (x, want)
+                    x, v = want, 0.0
+            pos[n], vel[n] = x, v
+            if n == len(t_fine) - 1:
+                break
+            acc = _tracker_acceleration(x, v, r[n], rv[n], step, v_max, a_max, s_lo, s_hi)
+            remaining = next(m for m in stops if m > n) - n - 1      # steps after this one
+            cap = a_max * step * remaining                           # |v| that can still stop
+            v1 = min(max(v + acc * step, -cap), cap)
+            acc = (v1 - v) / step
+            x = x + v * step + 0.5 * acc * step * step
+            v = v1
+        fine = _FineLattice(t_fine, lat.k_vertex * sub)
+        segs = _segments_from_path(problem, fine, start_segment, pos, vel,
+                                   {k * sub: m for k, m in moves.items()}, d)
+        return Plan(self.name, segs, [])
+
+
+class SemiContinuousTracking(ContinuousTracking):
+    """Paper-style tracking plus a reconfiguration to the pointwise optimum at every vertex."""
+
+    name = 'semi_continuous'
+    reconfigure_at_vertices = True
+
+
+def _tracker_acceleration(x, v, r, rv, step, v_max, a_max, lo, hi):
+    """
+    Acceleration of the rate- and acceleration-limited tracker of a moving target r(t).
+
+    Feed-forward of the target velocity plus the braking curve ``sqrt(2 a |e|)`` (at 80 % of
+    a_max, so that it settles without chattering), limited to +-v_max and +-a_max. The stroke
+    is kept by the stopping-distance rule ``x + v|v| / (2 a_max)`` inside [lo, hi]: braking at
+    a_max keeps it invariant, so once true it stays true and delta never leaves the stroke.
+    """
+    e = r - x
+    v_des = rv + math.copysign(math.sqrt(1.6 * a_max * abs(e)), e)
+    v_des = max(-v_max, min(v_max, v_des))
+    acc = max(-a_max, min(a_max, (v_des - v) / step))
+    v1 = v + acc * step
+    x1 = x + v * step + 0.5 * acc * step * step
+    if v1 > 0.0 and x1 + v1 * v1 / (2 * a_max) > hi:
+        acc = -a_max if v > 0.0 else min(acc, 0.0)
+    elif v1 < 0.0 and x1 - v1 * v1 / (2 * a_max) < lo:
+        acc = a_max if v < 0.0 else max(acc, 0.0)
+    return acc
