@@ -32,8 +32,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'rrr-accuracy-report = rrr_redundancy.report:main',
-            'rrr-study = rrr_redundancy.study:main',
+            'rrr-accuracy-report = rrr_redundancy.study.report:main',
+            'rrr-study = rrr_redundancy.study.cli:main',
             'rrr-mock-run = rrr_redundancy.nodes.run_mock:main',
             'rrr_bringup = rrr_redundancy.nodes.bringup:main',
             'trajectory_planner = rrr_redundancy.nodes.trajectory_planner:main',

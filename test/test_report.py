@@ -1,10 +1,10 @@
-"""The main job until the node suite exists: the accuracy report."""
+"""The accuracy report (rrr-accuracy-report)."""
 
 import re
 import subprocess
 import sys
 
-from rrr_redundancy import report
+from rrr_redundancy.study import report
 
 
 def test_report_prints_workspace_and_pose_tables(capsys):
@@ -19,6 +19,6 @@ def test_report_prints_workspace_and_pose_tables(capsys):
 
 
 def test_report_runs_as_a_module_and_refuses_a_bad_grid():
-    done = subprocess.run([sys.executable, '-m', 'rrr_redundancy.report', '--grid', '-1'],
+    done = subprocess.run([sys.executable, '-m', 'rrr_redundancy.study.report', '--grid', '-1'],
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and '--grid must be positive' in done.stderr

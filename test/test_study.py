@@ -5,9 +5,10 @@ import math
 
 import numpy as np
 import pytest
-from rrr_redundancy import reconstruct, study
+from rrr_redundancy import study
 from rrr_redundancy.config import config_file
 from rrr_redundancy.mechanism import Mechanism
+from rrr_redundancy.study import reconstruct
 from rrr_redundancy.trajectories import load_trajectories
 
 TRAJ = load_trajectories(config_file('trajectories.yaml'))
@@ -78,7 +79,7 @@ def test_study_records_follow_the_json_contract(tmp_path, capsys):
 def test_study_figures_are_written(tmp_path):
     mech = Mechanism.from_yaml(config_file('mechanism.yaml'))
     records, results = study.run_study(mech, config_file('trajectories.yaml'), names=['t_I'])
-    from rrr_redundancy import figures
+    from rrr_redundancy.study import figures
     figures.make_all(mech, config_file('trajectories.yaml'), results, tmp_path, names=['t_I'])
     for name in ('fig3_workspace.png', 'fig4_t_I_phi0.png', 'fig5_orientation.png'):
         data = (tmp_path / name).read_bytes()

@@ -19,15 +19,14 @@ from typing import Dict, List, NamedTuple, Optional, Tuple
 import numpy as np
 from scipy.optimize import differential_evolution, minimize
 
-__all__ = ['FitResult', 'PAPER_3RRR', 'PHIS_DEG', 'fit_triangle', 'triangle_errors']
+from .paper import PAPER_3RRR, PAPER_STRATEGIES, PAPER_TABLE, PHIS_DEG
+from ..mechanism import Mechanism
+from ..strategies import run, StrategyError
+from ..trajectories import polygon
 
-PHIS_DEG = (-40.0, 0.0, 40.0)
-#: Table II, 3RRR column: (max dxy mm, max dphi deg) per orientation; None = singular
-PAPER_3RRR: Dict[str, Dict[float, Optional[Tuple[float, float]]]] = {
-    't_I': {-40.0: (1.70, 0.52), 0.0: (0.77, 0.36), 40.0: (1.05, 0.56)},
-    't_II': {-40.0: None, 0.0: (2.24, 1.50), 40.0: (0.87, 0.54)},
-    't_III': {-40.0: (1.93, 0.63), 0.0: (0.81, 0.41), 40.0: (0.88, 0.53)},
-}
+__all__ = ['FitResult', 'choose', 'describe', 'family', 'fit_triangle', 'max_residual',
+           'strategy_agreement', 'triangle_errors', 'worst_point']
+
 BOUNDS = [(0.0, 1.2), (-0.1, 1.0)] * 3
 #: plausibility of a test trajectory ("well inside the workspace and of a plausible size"):
 #: sides from 8 to 50 cm, no angle below 15 deg
@@ -149,8 +148,6 @@ def fit_triangle(name, working_mode='left', seed=0, maxiter=300, popsize=20, n=6
     Differential evolution (seeded, deterministic), then Nelder-Mead polishing of the best
     member. ``progress`` is called with (generation, maxiter) if given.
     """
-    from .mechanism import Mechanism
-
     if name not in PAPER_3RRR:
         raise ValueError(f'unknown trajectory {name!r}; known: {sorted(PAPER_3RRR)}')
     if working_mode not in ('left', 'right'):
@@ -189,8 +186,6 @@ def _describe(mech, name, working_mode, seed, verts, objective, n=400) -> FitRes
 
 def describe(name, working_mode, vertices, seed=-1) -> FitResult:
     """Evaluate given vertices like a fit result (dense sampling), e.g. from the config."""
-    from .mechanism import Mechanism
-
     mech = Mechanism.paper(working_mode=(working_mode,) * 3)
     return _describe(mech, name, working_mode, seed, np.asarray(vertices, dtype=float), math.nan)
 
@@ -218,11 +213,6 @@ def strategy_agreement(name, vertices, working_mode='right', strategies=('single
     Table II (for the singular t_II cell: the relative difference of the absolute values).
     Returns ``(score, cells)`` with ``cells[(phi, strategy)] = ((dxy, dphi) ours, paper)``.
     """
-    from .mechanism import Mechanism
-    from .strategies import run, StrategyError
-    from .study import PAPER_STRATEGIES, PAPER_TABLE
-    from .trajectories import polygon
-
     mech = Mechanism.paper(working_mode=(working_mode,) * 3)
     diffs, cells = [], {}
     for phi in PHIS_DEG:
@@ -253,9 +243,6 @@ def start_for_worst_time(vertices, working_mode='right', phi_deg=0.0, target_tim
     The paper: the worst t_I error at phi = 0 occurs near the lower-left corner at about
     t = 1.2 s. Returns (vertices, worst time s, index of the vertex nearest the worst point).
     """
-    from .mechanism import Mechanism
-    from .trajectories import polygon
-
     mech = Mechanism.paper(working_mode=(working_mode,) * 3)
     best = None
     v = np.asarray(vertices, dtype=float)

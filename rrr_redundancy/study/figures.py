@@ -14,6 +14,8 @@ import pathlib
 
 import numpy as np
 
+from ..trajectories import load_trajectories
+
 __all__ = ['fig3_workspace', 'fig4_timelines', 'fig5_orientation', 'make_all']
 
 COLORS = {'single': 'tab:blue', 'discrete': 'tab:red', 'discrete_on_demand': 'tab:orange',
@@ -171,8 +173,6 @@ def fig5_orientation(results, path, name='t_I'):
 
 def make_all(mech, trajectories_path, results, out, names=('t_I', 't_II', 't_III')):
     """Write fig3_workspace.png, fig4_t_I_phi0.png and fig5_orientation.png into ``out``."""
-    from .trajectories import load_trajectories
-
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     trajs = load_trajectories(trajectories_path, names=list(names))

@@ -1,7 +1,7 @@
 """
 Accuracy report of the paper's 3(P)RRR: workspace, |det A| and gamma at a few poses.
 
-Run ``rrr-accuracy-report`` (or ``python -m rrr_redundancy.report``). SI inside; the report
+Run ``rrr-accuracy-report`` (or ``python -m rrr_redundancy.study.report``). SI inside; the report
 prints mm and degrees as the paper does. det A is in the squared-distance convention of
 :mod:`rrr_redundancy.mechanism`.
 """
@@ -15,9 +15,9 @@ import time
 
 import numpy as np
 
-from .config import config_file
-from .mechanism import Mechanism
-from .optimize import optimal_delta
+from ..config import config_file
+from ..mechanism import Mechanism
+from ..optimize import optimal_delta
 
 #: (x m, y m, phi deg) sample poses: the base centroid and poses towards the singularity loci
 SAMPLE_POSES = (
