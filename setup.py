@@ -34,7 +34,7 @@ setup(
         'console_scripts': [
             'rrr-accuracy-report = rrr_redundancy.study.report:main',
             'rrr-study = rrr_redundancy.study.cli:main',
-            'rrr-mock-run = rrr_redundancy.nodes.run_mock:main',
+            'rrr-mock-run = rrr_redundancy.testing.run_mock:main',
             'rrr_bringup = rrr_redundancy.nodes.bringup:main',
             'trajectory_planner = rrr_redundancy.nodes.trajectory_planner:main',
             'redundancy_manager = rrr_redundancy.nodes.redundancy_manager:main',

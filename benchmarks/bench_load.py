@@ -40,7 +40,8 @@ import tempfile
 import time
 
 import numpy as np
-from rrr_redundancy.nodes.processes import cpu_seconds, local_ros_environment, ProcessGroup, rss_mb
+from rrr_redundancy.testing.processes import (cpu_seconds, local_ros_environment,
+                                              ProcessGroup, rss_mb)
 
 NODES = ('trajectory_planner', 'redundancy_manager', 'kinematics', 'mock_driver')
 #: the planner's rate (Hz) while the counters are read (--observer counters)
@@ -72,7 +73,7 @@ def main(argv=None):
 
     from rrr_redundancy.config import config_file
     from rrr_redundancy.mechanism import Mechanism
-    from rrr_redundancy.nodes.monitor import RECORD_QOS
+    from rrr_redundancy.testing.monitor import RECORD_QOS
     from rrr_redundancy.runtime.audit import audit_commands
     from rrr_redundancy.runtime.gates import JOINT_NAMES
     from rrr_redundancy.runtime.messages import joint_values, planar, to_ns

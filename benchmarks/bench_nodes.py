@@ -26,7 +26,7 @@ import tempfile
 import time
 
 import numpy as np
-from rrr_redundancy.nodes.processes import cpu_seconds, local_ros_environment, ProcessGroup
+from rrr_redundancy.testing.processes import cpu_seconds, local_ros_environment, ProcessGroup
 
 
 def main(argv=None):
@@ -49,7 +49,7 @@ def main(argv=None):
     from std_srvs.srv import Trigger
 
     from rrr_redundancy.config import config_file
-    from rrr_redundancy.nodes.monitor import RECORD_QOS
+    from rrr_redundancy.testing.monitor import RECORD_QOS
     from rrr_redundancy.runtime.messages import to_ns
     from rrr_redundancy.trajectories import load_trajectories
 

@@ -3,7 +3,7 @@ Fixtures for the node tests: node processes and a monitor on a private rclpy con
 
 Every node runs as its own OS process (``sys.executable -m rrr_redundancy.nodes.<name>``)
 with LOCALHOST discovery and the session's ROS_DOMAIN_ID (scripts/run-tests.sh sets it).
-:class:`rrr_redundancy.nodes.processes.ProcessGroup` stops them (SIGINT, SIGTERM, SIGKILL,
+:class:`rrr_redundancy.testing.processes.ProcessGroup` stops them (SIGINT, SIGTERM, SIGKILL,
 bounded waits) and removes the Fast DDS segments they left in /dev/shm, on failure too.
 """
 
@@ -23,7 +23,7 @@ def ros_context():
     """Yield a private, initialized rclpy context (shut down afterwards)."""
     _require_ros_env()
     import rclpy
-    from rrr_redundancy.nodes.processes import fastdds_segments, remove_unused_segments
+    from rrr_redundancy.testing.processes import fastdds_segments, remove_unused_segments
     before = fastdds_segments()
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
@@ -38,7 +38,7 @@ def ros_context():
 def process_group(tmp_path_factory):
     """Yield a ProcessGroup whose processes are stopped and cleaned up at the end."""
     _require_ros_env()
-    from rrr_redundancy.nodes.processes import ProcessGroup
+    from rrr_redundancy.testing.processes import ProcessGroup
     group = ProcessGroup(log_dir=str(tmp_path_factory.mktemp('node_logs')))
     try:
         yield group
@@ -74,7 +74,7 @@ def make_session(ctx, group, name='test_monitor', **monitor_options):
     """Return a Session with a Monitor on ``ctx`` that checks the group's processes."""
     from rclpy.experimental import EventsExecutor
 
-    from rrr_redundancy.nodes.monitor import Monitor, Session
+    from rrr_redundancy.testing.monitor import Monitor, Session
     mon = Monitor(name, context=ctx, **monitor_options)
     executor = EventsExecutor(context=ctx)     # keeps up with the recorded streams
     executor.add_node(mon)

@@ -35,7 +35,7 @@ def _mock_params():
 @pytest.fixture
 def suite(ros_context, tmp_path):
     """Start the four nodes (own group per test); yield (session, group)."""
-    from rrr_redundancy.nodes.processes import ProcessGroup
+    from rrr_redundancy.testing.processes import ProcessGroup
     group = ProcessGroup(log_dir=str(tmp_path / 'logs'))
     session = None
     try:

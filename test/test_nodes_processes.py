@@ -9,8 +9,8 @@ from conftest import _require_ros_env
 
 def test_sigkilled_node_segments_are_removed(tmp_path):
     _require_ros_env()
-    from rrr_redundancy.nodes.processes import (fastdds_segments, _mapped_segments,
-                                                ProcessGroup)
+    from rrr_redundancy.testing.processes import (fastdds_segments, _mapped_segments,
+                                                  ProcessGroup)
     before = fastdds_segments()
     group = ProcessGroup(log_dir=str(tmp_path))
     try:

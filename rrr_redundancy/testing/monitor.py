@@ -23,7 +23,7 @@ from sensor_msgs.msg import JointState, TimeReference
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 
-from .common import LATCHED_QOS
+from ..nodes.common import LATCHED_QOS
 from ..runtime.gates import JOINT_NAMES
 from ..runtime.messages import joint_values, planar, status_values, to_ns
 from ..runtime.summary import Recording

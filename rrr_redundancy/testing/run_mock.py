@@ -91,7 +91,7 @@ def run_job(args, out=sys.stdout):
         if args.in_process:
             from rclpy.executors import SingleThreadedExecutor
             from rclpy.parameter import Parameter
-            from . import kinematics, mock_driver, redundancy_manager, trajectory_planner
+            from ..nodes import kinematics, mock_driver, redundancy_manager, trajectory_planner
             classes = {'trajectory_planner': trajectory_planner.TrajectoryPlanner,
                        'redundancy_manager': redundancy_manager.RedundancyManager,
                        'kinematics': kinematics.Kinematics,
