@@ -107,12 +107,6 @@ class ParamNode(Node):
         return self.get_clock().now().nanoseconds
 
 
-def finite_positive(value) -> Optional[str]:
-    """Validate a positive finite number."""
-    return None if isinstance(value, (int, float)) and math.isfinite(value) and value > 0 \
-        else 'must be a positive finite number'
-
-
 #: the executor of the node processes: ``events`` (default) or ``single``
 EXECUTOR_ENV = 'RRR_EXECUTOR'
 

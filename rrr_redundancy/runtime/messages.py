@@ -9,7 +9,7 @@ Stamps are handled as integer nanoseconds so that a stamp copied along the pipel
 from __future__ import annotations
 
 import math
-from typing import Dict, Iterable, List, Optional, Sequence, Tuple
+from typing import Dict, Iterable, Optional, Sequence, Tuple
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
@@ -181,11 +181,6 @@ def status_values(st: DiagnosticStatus) -> Dict[str, str]:
     return {kv.key: kv.value for kv in st.values}
 
 
-def level_int(level) -> int:
-    """Return a DiagnosticStatus level as an int (bytes in rclpy)."""
-    return level[0] if isinstance(level, (bytes, bytearray)) else int(level)
-
-
 def parse_state(text: str) -> Tuple[str, Optional[int], Dict[str, str]]:
     """Split a state string ``"word [k] key=value ..."`` into (word, k, {key: value})."""
     parts = text.split(' | ')[0].split() if ' | ' in text else text.split()
@@ -197,8 +192,3 @@ def parse_state(text: str) -> Tuple[str, Optional[int], Dict[str, str]]:
     word = parts[0] if parts else ''
     k = int(parts[1]) if len(parts) > 1 and parts[1].lstrip('-').isdigit() else None
     return word, k, extra
-
-
-def names_list(msg_names: List[str]) -> List[str]:
-    """Return a plain list of JointState names."""
-    return [str(n) for n in msg_names]
