@@ -346,7 +346,7 @@ def test_workspace_map_matches_pointwise_evaluation():
 
 def test_mantella_peer_cross_check():
     """All 100 values of Mantella's 3PRRR test fixture (see its README for the conventions)."""
-    data = ROOT.parent / 'shared' / 'crosscheck' / 'mantella-3prrr'
+    data = ROOT / 'test' / 'data' / 'mantella-3prrr'      # MIT, see its README and LICENSE
     poses = np.loadtxt(data / 'endEffectorPoses_3x100.input').reshape(3, 100).T
     expected = np.loadtxt(data / 'parallelKinematicMachine3prrr_100x1.expected')
     mech = Mechanism(
