@@ -2,8 +2,9 @@
 Lattice dynamic programming of the continuous strategies.
 
 :class:`_Lattice` tabulates gamma on an exact time/delta lattice of bounded-acceleration
-motions and finds the minimax-optimal path through it (``continuous_optimal``,
-``semi_continuous_optimal``); its pointwise optimum is the target of the paper-style trackers.
+motions and finds the minimax-optimal path through it (``continuous_optimal`` over the whole
+path, ``semi_continuous_optimal`` per segment from a fixed start); its pointwise optimum is the
+target of the paper-style trackers.
 :func:`_segments_from_path` turns a lattice or tracker path into segment plans.
 
 The ``problem`` arguments are :class:`~rrr_redundancy.strategies.problem.Problem` objects,
@@ -85,112 +86,111 @@ class _Lattice:
             out[rows] += np.clip(off, -0.5, 0.5) * self.h
         return out
 
-    def solve(self, free_reconfigurations: bool, start_delta: Optional[float] = None):
+    def solve(self, start_delta: Optional[float] = None):
         """
         Return the minimax-optimal lattice path, or None if there is no feasible one.
 
         Stage 1 minimizes the maximum of gamma over the samples; stage 2, among the paths that
         reach it, the sum of gamma (so that the path is also good on average and does not
         wander). ``start_delta`` fixes the start (else it is free: the initial reconfiguration
-        is not counted). Delta starts and ends at rest. Returns ``(g_star, path_i, path_j,
-        moves)`` with ``moves[k] = (i_from, i_to)`` for a reconfiguration at lattice step k.
+        is not counted). Delta starts and ends at rest. Returns ``(g_star, path_i, path_j)``:
+        the largest gamma (m) and the delta and velocity indices (n_t,) of the path.
         """
-        g_star, _ = self._dp(free_reconfigurations, start_delta, None)
-        if not math.isfinite(g_star):
+        start = None if start_delta is None else \
+            int(np.argmin(np.abs(self.delta - start_delta)))
+        return _two_stage_dp(self.gamma, self.jmax, start)
+
+    def solve_segment(self, problem, n: int, start_delta: float):
+        """
+        Return the optimal motion over segment ``n`` (from the start vertex) from a fixed start.
+
+        Delta starts at rest exactly at ``start_delta`` (m) and ends at rest at the segment's
+        end vertex, within the limits. The delta grid is this lattice's step ``h`` shifted to
+        contain ``start_delta``, within the stroke; gamma is tabulated on it for the segment's
+        steps. Same two stages as :meth:`solve`. Returns ``(g_star, delta, velocity)`` with
+        arrays of shape (k1 - k0 + 1,) over the segment's lattice steps, or None if no motion
+        keeps the segment feasible.
+        """
+        k0, k1 = int(self.k_vertex[n]), int(self.k_vertex[n + 1])
+        lo, hi = problem.stroke
+        below = int(math.floor((start_delta - lo) / self.h + 1e-9))
+        above = int(math.floor((hi - start_delta) / self.h + 1e-9))
+        grid = start_delta + self.h * np.arange(-below, above + 1)
+        gamma = problem.feasible_gamma(self.pose[k0:k1 + 1, None, :], grid[None, :])
+        sol = _two_stage_dp(gamma, self.jmax, below)
+        if sol is None:
             return None
-        _, path = self._dp(free_reconfigurations, start_delta, g_star * (1 + 1e-9))
-        return (g_star,) + path
-
-    def _dp(self, free, start_delta, bound):
-        nd, jm = len(self.delta), self.jmax
-        nj = 2 * jm + 1
-        n_t = len(self.t)
-        minimax = bound is None
-        g = self.gamma if minimax else np.where(self.gamma <= bound, self.gamma, np.inf)
-        value = np.full((nd, nj), np.inf)
-        if start_delta is None:
-            value[:, jm] = g[0]
-        else:
-            i0 = int(np.argmin(np.abs(self.delta - start_delta)))
-            value[i0, jm] = g[0, i0]
-        ii, jj = np.meshgrid(np.arange(nd), np.arange(nj) - jm, indexing='ij')
-        preds = []
-        for a in (-1, 0, 1):      # flat index of the predecessor of (i, j) under acceleration a
-            pi = ii - 2 * jj + a
-            pj = jj - a
-            ok = (pi >= 0) & (pi < nd) & (np.abs(pj) <= jm)
-            preds.append(np.where(ok, pi * nj + pj + jm, nd * nj))   # nd * nj: an inf sentinel
-        back = np.zeros((n_t, nd, nj), dtype=np.int8)
-        moves_src = {}
-        interior = {int(k) for k in self.k_vertex[1:-1]}
-        ext = np.full(nd * nj + 1, np.inf)
-        c0, c1, c2 = (np.empty((nd, nj)) for _ in range(3))
-        for k in range(1, n_t):
-            ext[:-1] = value.ravel()
-            np.take(ext, preds[0], out=c0)
-            np.take(ext, preds[1], out=c1)
-            np.take(ext, preds[2], out=c2)
-            choice = (c1 < c0).astype(np.int8)
-            best = np.minimum(c0, c1)
-            pick2 = c2 < best
-            choice[pick2] = 2
-            np.minimum(best, c2, out=best)
-            value = np.maximum(best, g[k][:, None]) if minimax else best + g[k][:, None]
-            back[k] = choice
-            if free and k in interior:
-                rest, src = _rest_moves(value[:, jm], g[k], minimax)
-                value[:, jm] = rest
-                moves_src[k] = src
-        final = value[:, jm]                     # delta at rest at the end
-        i = int(np.argmin(final))
-        best_val = float(final[i])
-        j = jm
-        path_i = np.empty(n_t, dtype=int)
-        path_j = np.empty(n_t, dtype=int)
-        moves = {}
-        for k in range(n_t - 1, -1, -1):
-            path_i[k], path_j[k] = i, j - jm
-            if k == 0:
-                break
-            if k in moves_src and j == jm and moves_src[k][i] != i:
-                moves[k] = (int(moves_src[k][i]), int(i))
-                i = int(moves_src[k][i])
-            a = int(back[k, i, j]) - 1
-            i, j = i - 2 * (j - jm) + a, j - a
-        return best_val, (path_i, path_j, moves)
+        g_star, pi, pj = sol
+        return g_star, grid[pi], pj * self.vstep
 
 
-def _rest_moves(v_rest, g, minimax):
+def _two_stage_dp(gamma, jmax, start):
     """
-    Return the value at rest after an optional move at a held pose, and its source index.
+    Minimax, then least-sum, lattice DP over a gamma table (n_t, nd); None if infeasible.
 
-    Minimax: ending at i' costs min over i of max(V(i), max of g between i and i') (a move
-    through an infeasible delta costs inf, so no move crosses a singularity). Sum: a move
-    within a feasible run of deltas costs one more sample of gamma.
+    ``start``: the fixed start index (at rest), or None for a free start. Returns ``(g_star,
+    path_i, path_j)``: the largest gamma and the index paths (n_t,) of delta and velocity.
     """
-    nd = len(v_rest)
-    best = v_rest.copy()
-    src = np.arange(nd)
-    if minimax:
-        for order in (range(nd), range(nd - 1, -1, -1)):
-            run_v, run_s = np.inf, -1
-            for i in order:
-                if v_rest[i] < run_v:
-                    run_v, run_s = v_rest[i], i
-                run_v = max(run_v, g[i])
-                if run_v < best[i]:
-                    best[i], src[i] = run_v, run_s
-        return best, src
-    fin = np.isfinite(g)
-    comp = np.cumsum(~fin)
-    for c in np.unique(comp[fin]):
-        members = np.nonzero((comp == c) & fin)[0]
-        m = members[np.argmin(v_rest[members])]
-        cand = v_rest[m] + g[members]
-        better = cand < best[members]
-        best[members[better]] = cand[better]
-        src[members[better]] = m
-    return best, src
+    g_star, _ = _dp(gamma, jmax, start, None)
+    if not math.isfinite(g_star):
+        return None
+    _, path = _dp(gamma, jmax, start, g_star * (1 + 1e-9))
+    return (g_star,) + path
+
+
+def _dp(gamma, jmax, start, bound):
+    """
+    One stage of the lattice DP: minimax of gamma (``bound`` None), else the least sum of gamma.
+
+    States (i, j): delta index i of the gamma table (n_t, nd), velocity ``j`` steps of
+    ``a_max dt``, ``|j| <= jmax``; from rest at step 0 (at ``start`` or anywhere) to rest at the
+    last step. In the sum stage only samples with gamma <= ``bound`` are allowed.
+    """
+    n_t, nd = gamma.shape
+    jm = jmax
+    nj = 2 * jm + 1
+    minimax = bound is None
+    g = gamma if minimax else np.where(gamma <= bound, gamma, np.inf)
+    value = np.full((nd, nj), np.inf)
+    if start is None:
+        value[:, jm] = g[0]
+    else:
+        value[start, jm] = g[0, start]
+    ii, jj = np.meshgrid(np.arange(nd), np.arange(nj) - jm, indexing='ij')
+    preds = []
+    for a in (-1, 0, 1):      # flat index of the predecessor of (i, j) under acceleration a
+        pi = ii - 2 * jj + a
+        pj = jj - a
+        ok = (pi >= 0) & (pi < nd) & (np.abs(pj) <= jm)
+        preds.append(np.where(ok, pi * nj + pj + jm, nd * nj))   # nd * nj: an inf sentinel
+    back = np.zeros((n_t, nd, nj), dtype=np.int8)
+    ext = np.full(nd * nj + 1, np.inf)
+    c0, c1, c2 = (np.empty((nd, nj)) for _ in range(3))
+    for k in range(1, n_t):
+        ext[:-1] = value.ravel()
+        np.take(ext, preds[0], out=c0)
+        np.take(ext, preds[1], out=c1)
+        np.take(ext, preds[2], out=c2)
+        choice = (c1 < c0).astype(np.int8)
+        best = np.minimum(c0, c1)
+        pick2 = c2 < best
+        choice[pick2] = 2
+        np.minimum(best, c2, out=best)
+        value = np.maximum(best, g[k][:, None]) if minimax else best + g[k][:, None]
+        back[k] = choice
+    final = value[:, jm]                     # delta at rest at the end
+    i = int(np.argmin(final))
+    best_val = float(final[i])
+    j = jm
+    path_i = np.empty(n_t, dtype=int)
+    path_j = np.empty(n_t, dtype=int)
+    for k in range(n_t - 1, -1, -1):
+        path_i[k], path_j[k] = i, j - jm
+        if k == 0:
+            break
+        a = int(back[k, i, j]) - 1
+        i, j = i - 2 * (j - jm) + a, j - a
+    return best_val, (path_i, path_j)
 
 
 def _segments_from_path(problem, lattice, start_segment, delta, velocity, moves,

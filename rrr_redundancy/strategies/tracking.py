@@ -1,10 +1,17 @@
 """
 The continuous strategies: delta moves while the end-effector moves.
 
-``continuous_optimal`` and ``semi_continuous_optimal`` solve the lattice dynamic programming
-of :mod:`.lattice`; ``continuous`` and ``semi_continuous`` are the paper-style trackers of the
-pointwise optimum (heuristics: their plans may run into a singularity, see
-:func:`verify_plan`).
+``continuous_optimal`` solves the lattice dynamic programming of :mod:`.lattice` over the whole
+path; ``continuous`` is the paper-style tracker of the pointwise optimum (a heuristic: its
+plans may run into a singularity, see :func:`verify_plan`). The semi-continuous strategies
+are Section III-A.5 of the paper: "while moving the EE, the position delta is changed
+continuously (cp. Section III-A.4). At certain poses, e.g. at shifts in direction, an
+additional discrete optimization is performed while keeping the position and orientation of
+the EE constant (cp. Section III-A.2)". So at every vertex, the start included, delta is
+reconfigured with the pose held to the upcoming segment's optimum, found and checked exactly
+as the ``discrete`` strategy does it (:func:`segment_optimum`); during the segment it moves
+continuously, tracking the pointwise optimum (``semi_continuous``) or along the optimal
+motion from that start (``semi_continuous_optimal``), and comes to rest at the next vertex.
 """
 
 from __future__ import annotations
@@ -14,6 +21,7 @@ import math
 import numpy as np
 
 from .base import _start, Strategy
+from .constant import _DiscreteBase
 from .lattice import _FineLattice, _segments_from_path
 from .options import StrategyError
 from .plan import Plan
@@ -23,41 +31,80 @@ class ContinuousOptimal(Strategy):
     """Globally optimal delta(t) within the actuator limits (lattice dynamic programming)."""
 
     name = 'continuous_optimal'
-    free_reconfigurations = False
 
     def plan(self, problem, start_segment=0, current_delta=None):
         """Solve the lattice DP from ``start_segment``; the start delta is free."""
         d = _start(problem, start_segment, current_delta)
         lat = problem.lattice(start_segment)
         lo, hi = problem.safe_interval(problem.trajectory.vertex_pose(start_segment), d)
-        sol = lat.solve(self.free_reconfigurations)
+        sol = lat.solve()
         if sol is None:
             raise StrategyError(f'{self.name}: no delta motion within the limits keeps the '
                                 f'trajectory feasible; refused')
-        g_star, pi, pj, moves = sol
+        g_star, pi, pj = sol
         d0 = lat.delta[pi[0]]
         notes = [f'lattice optimum: max gamma {g_star * 1e3:.4f} mm on a {lat.dt * 1e3:.0f} ms '
                  f'x {lat.h * 1e3:.2f} mm lattice']
         if not lo <= d0 <= hi:
             # the free start is beyond a singularity from the current delta: fix the start
             start = lat.best_within(0, lo, hi)
-            sol = lat.solve(self.free_reconfigurations, start_delta=start)
+            sol = lat.solve(start_delta=start)
             if sol is None:
                 raise StrategyError(f'{self.name}: no feasible start reachable from delta = '
                                     f'{d:.4f} m without crossing a singularity; refused')
-            g_star, pi, pj, moves = sol
+            g_star, pi, pj = sol
             notes.append(f'start fixed at delta = {start:.4f} m (the free optimum lies '
                          f'beyond a singularity at the start pose)')
         segs = _segments_from_path(problem, lat, start_segment, lat.delta[pi],
-                                   pj * lat.vstep, moves, d)
+                                   pj * lat.vstep, {}, d)
         return Plan(self.name, segs, notes)
 
 
-class SemiContinuousOptimal(ContinuousOptimal):
-    """Optimal delta(t) plus free rest-to-rest reconfigurations at the vertices."""
+def segment_optimum(problem, k: int, delta: float, notes) -> float:
+    """
+    Return the discrete (strategy 2) target at vertex ``k``: segment k's optimal delta (m).
+
+    The optimum of the segment's maximal gamma among the deltas reachable from ``delta`` at
+    the held vertex pose without crossing a singularity, as ``discrete`` chooses it. A target
+    within ``switch_tol`` of ``delta`` is ``delta`` itself (no switch). Raises StrategyError
+    if no reachable delta keeps the segment feasible.
+    """
+    lo, hi = problem.safe_interval(problem.trajectory.vertex_pose(k), delta)
+    target = _DiscreteBase._best(problem, k, lo, hi, notes)
+    return delta if abs(target - delta) <= problem.options.switch_tol else target
+
+
+class SemiContinuousOptimal(Strategy):
+    """Section III-A.5 with the optimal motion: the segment optimum at every vertex, then DP."""
 
     name = 'semi_continuous_optimal'
-    free_reconfigurations = True
+
+    def plan(self, problem, start_segment=0, current_delta=None):
+        """Per segment: reconfigure to its discrete optimum, then the optimal motion to rest."""
+        cur = _start(problem, start_segment, current_delta)
+        d = cur
+        lat = problem.lattice(start_segment)
+        delta = np.empty(len(lat.t))
+        velocity = np.empty(len(lat.t))
+        moves, notes, worst = {}, [], 0.0
+        for n, seg in enumerate(problem.trajectory.segments[start_segment:]):
+            k0, k1 = int(lat.k_vertex[n]), int(lat.k_vertex[n + 1])
+            target = segment_optimum(problem, seg.index, cur, notes)
+            sol = lat.solve_segment(problem, n, target)
+            if sol is None:
+                raise StrategyError(f'{self.name}: segment {seg.index}: no delta motion within '
+                                    f'the limits from delta = {target:.4f} m keeps it '
+                                    f'feasible; refused')
+            g_star, delta[k0:k1 + 1], velocity[k0:k1 + 1] = sol
+            worst = max(worst, g_star)
+            if n > 0 and target != cur:
+                moves[k0] = (cur, target)
+            cur = float(delta[k1])
+        notes.insert(0, f'lattice optimum per segment from its discrete optimum: max gamma '
+                        f'{worst * 1e3:.4f} mm on a {lat.dt * 1e3:.0f} ms x {lat.h * 1e3:.2f} mm '
+                        f'lattice')
+        segs = _segments_from_path(problem, lat, start_segment, delta, velocity, moves, d)
+        return Plan(self.name, segs, notes)
 
 
 class ContinuousTracking(Strategy):
@@ -72,8 +119,12 @@ class ContinuousTracking(Strategy):
         lat = problem.lattice(start_segment)
         act = problem.actuator
         target = lat.pointwise_optimum()
-        lo, hi = problem.safe_interval(problem.trajectory.vertex_pose(start_segment), d)
-        first = float(target[0]) if lo <= target[0] <= hi else lat.best_within(0, lo, hi)
+        notes = []
+        if self.reconfigure_at_vertices:
+            first = segment_optimum(problem, start_segment, d, notes)
+        else:
+            lo, hi = problem.safe_interval(problem.trajectory.vertex_pose(start_segment), d)
+            first = float(target[0]) if lo <= target[0] <= hi else lat.best_within(0, lo, hi)
         dt = problem.options.dt
         sub = max(int(round(lat.dt / dt)), 1)
         step = lat.dt / sub
@@ -96,10 +147,8 @@ class ContinuousTracking(Strategy):
             if self.reconfigure_at_vertices and n in vertex_fine:
                 k = vertex_fine[n]
                 seg = problem.trajectory.segments[start_segment + list(lat.k_vertex).index(k)]
-                pose = problem.trajectory.vertex_pose(seg.index)
-                vlo, vhi = problem.safe_interval(pose, x)
-                want = target[k] if vlo <= target[k] <= vhi else lat.best_within(k, vlo, vhi)
-                if abs(want - x) > problem.options.switch_tol:
+                want = segment_optimum(problem, seg.index, x, notes)
+                if want != x:
                     moves[k] = (x, want)
                     x, v = want, 0.0
             pos[n], vel[n] = x, v
@@ -115,11 +164,11 @@ class ContinuousTracking(Strategy):
         fine = _FineLattice(t_fine, lat.k_vertex * sub)
         segs = _segments_from_path(problem, fine, start_segment, pos, vel,
                                    {k * sub: m for k, m in moves.items()}, d)
-        return Plan(self.name, segs, [])
+        return Plan(self.name, segs, notes)
 
 
 class SemiContinuousTracking(ContinuousTracking):
-    """Paper-style tracking plus a reconfiguration to the pointwise optimum at every vertex."""
+    """Section III-A.5: the segment optimum at every vertex, then tracking during the segment."""
 
     name = 'semi_continuous'
     reconfigure_at_vertices = True
