@@ -2,11 +2,13 @@
 Polygonal end-effector trajectories travelled side by side, resting at every vertex.
 
 A trajectory is a sequence of straight segments between vertices, one per polygon side. Each
-segment has its own constant orientation phi and duration and follows the quintic
-(minimum-jerk) rest-to-rest time law ``s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5``: position,
-velocity and acceleration are continuous, and the end-effector is at rest at every vertex
-(x' = x'' = 0), where the discrete strategies reconfigure the mechanism. The total motion time
-excludes any reconfiguration (1.5 s in the paper).
+segment has its own constant orientation phi and duration and follows a rest-to-rest time law
+``s(tau)``, by default the quintic (minimum-jerk) ``s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5``:
+position, velocity and acceleration are continuous, and the end-effector is at rest at every
+vertex (x' = x'' = 0), where the discrete strategies reconfigure the mechanism. The cubic law
+``3 tau^2 - 2 tau^3`` and the trapezoidal velocity profile (a third of the time each to
+accelerate, cruise and brake) are there to compare time laws at equal motion time
+(:data:`TIME_LAWS`). The total motion time excludes any reconfiguration (1.5 s in the paper).
 
 The total time is shared among the segments in proportion to their lengths (the same peak
 speed on every side), rounded to whole multiples of ``time_quantum`` (default 10 ms) so that a
@@ -20,8 +22,8 @@ from typing import NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
-__all__ = ['Segment', 'Trajectory', 'TrajectorySamples', 'load_trajectories', 'polygon',
-           'quintic']
+__all__ = ['Segment', 'TIME_LAWS', 'Trajectory', 'TrajectorySamples', 'cubic',
+           'load_trajectories', 'polygon', 'quintic', 'trapezoidal']
 
 
 def _quintic_s(tau):
@@ -38,6 +40,35 @@ def quintic(tau):
     return s, ds, dds
 
 
+def cubic(tau):
+    """Cubic rest-to-rest law ``3 tau^2 - 2 tau^3``: velocity continuous, acceleration not."""
+    tau = np.asarray(tau, dtype=float)
+    return tau * tau * (3.0 - 2.0 * tau), 6.0 * tau * (1.0 - tau), 6.0 - 12.0 * tau
+
+
+def trapezoidal(tau):
+    """Trapezoidal velocity: constant acceleration, cruise, braking, a third of tau each."""
+    tau = np.asarray(tau, dtype=float)
+    rest = 1.0 - tau
+    s = np.where(tau < 1.0 / 3.0, 2.25 * tau * tau,
+                 np.where(tau <= 2.0 / 3.0, 0.25 + 1.5 * (tau - 1.0 / 3.0),
+                          1.0 - 2.25 * rest * rest))
+    ds = np.where(tau < 1.0 / 3.0, 4.5 * tau, np.where(tau <= 2.0 / 3.0, 1.5, 4.5 * rest))
+    dds = np.where(tau < 1.0 / 3.0, 4.5, np.where(tau <= 2.0 / 3.0, 0.0, -4.5))
+    return s, ds, dds
+
+
+#: the rest-to-rest time laws by name: ``law(tau) -> (s, ds/dtau, d2s/dtau2)``, tau in [0, 1]
+TIME_LAWS = {'quintic': quintic, 'cubic': cubic, 'trapezoidal': trapezoidal}
+#: the peak of ds/dtau of each law (peak speed = this x length / duration)
+_PEAK_RATE = {'quintic': 1.875, 'cubic': 1.5, 'trapezoidal': 1.5}
+
+
+def _law_s(law: str, tau: float) -> float:
+    """Return s(tau) of a law for one float (the quintic without numpy)."""
+    return _quintic_s(tau) if law == 'quintic' else float(TIME_LAWS[law](tau)[0])
+
+
 class Segment(NamedTuple):
     """One straight side of the polygon, travelled at constant orientation."""
 
@@ -47,6 +78,7 @@ class Segment(NamedTuple):
     phi: float          #: rad
     t0: float           #: start time in motion time (s, reconfigurations excluded)
     duration: float     #: s
+    time_law: str = 'quintic'   #: a key of :data:`TIME_LAWS`
 
     @property
     def length(self) -> float:
@@ -56,14 +88,14 @@ class Segment(NamedTuple):
     def pose_at(self, t_local: float) -> Tuple[float, float, float]:
         """Return the pose (x, y, phi) at ``t_local`` s into the segment (floats, clamped)."""
         tau = min(max(float(t_local) / self.duration, 0.0), 1.0)
-        s = _quintic_s(tau)
+        s = _law_s(self.time_law, tau)
         return (float(self.start[0] + s * (self.end[0] - self.start[0])),
                 float(self.start[1] + s * (self.end[1] - self.start[1])), self.phi)
 
     def poses(self, n: int) -> np.ndarray:
         """Return n samples, shape (n, 3), equally spaced in time over the segment (ends too)."""
         tau = np.linspace(0.0, 1.0, int(n))
-        s, _, _ = quintic(tau)
+        s, _, _ = TIME_LAWS[self.time_law](tau)
         xy = self.start + s[:, None] * (self.end - self.start)
         return np.column_stack([xy, np.full(len(tau), self.phi)])
 
@@ -80,9 +112,13 @@ class TrajectorySamples(NamedTuple):
 class Trajectory:
     """A polygonal path with a time law; see :func:`polygon`."""
 
-    def __init__(self, name, vertices, phi, durations, description=''):
+    def __init__(self, name, vertices, phi, durations, description='', time_law='quintic'):
+        if time_law not in TIME_LAWS:
+            raise ValueError(f'trajectory {name!r}: time_law must be one of '
+                             f'{sorted(TIME_LAWS)}, got {time_law!r}')
         self.name = str(name)
         self.description = str(description)
+        self.time_law = time_law
         self.vertices = np.asarray(vertices, dtype=float)
         self.phi = np.asarray(phi, dtype=float)
         self.durations = np.asarray(durations, dtype=float)
@@ -92,7 +128,7 @@ class Trajectory:
         t0 = np.concatenate([[0.0], np.cumsum(self.durations)[:-1]])
         self.segments = tuple(
             Segment(i, self.vertices[i], self.vertices[i + 1], float(self.phi[i]), float(t0[i]),
-                    float(self.durations[i])) for i in range(n))
+                    float(self.durations[i]), time_law) for i in range(n))
 
     def __repr__(self):
         return (f'Trajectory({self.name!r}, {len(self.segments)} segments, '
@@ -128,7 +164,7 @@ class Trajectory:
         seg = np.clip(np.searchsorted(tv, t, side='right') - 1, 0, len(self.segments) - 1)
         d = self.durations[seg]
         tau = (t - tv[seg]) / d
-        s, ds, _ = quintic(tau)
+        s, ds, _ = TIME_LAWS[self.time_law](tau)
         a = self.vertices[seg]
         b = self.vertices[seg + 1]
         xy = a + s[:, None] * (b - a)
@@ -151,11 +187,18 @@ class Trajectory:
     def with_phi(self, phi) -> 'Trajectory':
         """Return the same path and timing at another orientation (one value or per segment)."""
         phi = np.broadcast_to(np.asarray(phi, dtype=float), self.phi.shape)
-        return Trajectory(self.name, self.vertices, phi, self.durations, self.description)
+        return Trajectory(self.name, self.vertices, phi, self.durations, self.description,
+                          self.time_law)
+
+    def with_time_law(self, time_law: str) -> 'Trajectory':
+        """Return the same path, orientations and segment durations under another time law."""
+        return Trajectory(self.name, self.vertices, self.phi, self.durations, self.description,
+                          time_law)
 
     def max_speed(self) -> float:
         """Peak end-effector speed (m/s): 15/8 L/T on every segment for the quintic law."""
-        return max(1.875 * s.length / s.duration for s in self.segments)
+        rate = _PEAK_RATE[self.time_law]
+        return max(rate * s.length / s.duration for s in self.segments)
 
     def to_dict(self) -> dict:
         """Entry in the format of ``config/trajectories.yaml``."""
