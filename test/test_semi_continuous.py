@@ -78,3 +78,22 @@ def test_the_segment_motion_starts_exactly_at_its_fixed_start():
     assert np.all(np.abs(velocity) <= problem.actuator.v_max * (1 + 1e-9))
     gamma = problem.feasible_gamma(lat.pose[k0:k1 + 1], delta)
     assert float(np.max(gamma)) == pytest.approx(g_star, rel=1e-12)
+
+
+def test_the_tracker_stays_in_the_stroke_when_it_stops_at_a_vertex_at_its_end():
+    """
+    A member of t_I's fitted family, -40 deg: delta reaches -0.5 m just before vertex 1.
+
+    The forced stop at the vertex braked more gently than a_max over its last step, which the
+    stopping-distance rule did not count: delta ended 0.8 um beyond the stroke and the plan
+    failed with a ValueError.
+    """
+    from rrr_redundancy.trajectories import polygon
+    traj = polygon([[0.59836, 0.28182], [0.18013, 0.51246], [0.39498, 0.66742]],
+                   math.radians(-40.0), 1.5, name='t_I member')
+    for name in ('continuous', 'semi_continuous'):
+        plan = get_strategy(name).plan(Problem(MECH, traj))
+        lo, hi = MECH.prismatic[0].stroke
+        for sp in plan.segments:
+            assert lo <= sp.knot_delta.min() and sp.knot_delta.max() <= hi
+    assert min(sp.knot_delta.min() for sp in plan.segments) < -0.499

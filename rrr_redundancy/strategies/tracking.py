@@ -180,8 +180,11 @@ def _tracker_acceleration(x, v, r, rv, step, v_max, a_max, lo, hi):
 
     Feed-forward of the target velocity plus the braking curve ``sqrt(2 a |e|)`` (at 80 % of
     a_max, so that it settles without chattering), limited to +-v_max and +-a_max. The stroke
-    is kept by the stopping-distance rule ``x + v|v| / (2 a_max)`` inside [lo, hi]: braking at
-    a_max keeps it invariant, so once true it stays true and delta never leaves the stroke.
+    is kept by the stopping-distance rule ``x + v|v| / (2 a_max) + v step / 2`` inside
+    [lo, hi]: braking at a_max keeps it invariant (it decreases by ``a_max step^2 / 2`` a
+    step), so once true it stays true; the ``v step / 2`` term covers the last step of a stop
+    forced at a vertex, which may brake more gently than a_max over a whole step. So delta
+    never leaves the stroke.
     """
     e = r - x
     v_des = rv + math.copysign(math.sqrt(1.6 * a_max * abs(e)), e)
@@ -189,8 +192,9 @@ def _tracker_acceleration(x, v, r, rv, step, v_max, a_max, lo, hi):
     acc = max(-a_max, min(a_max, (v_des - v) / step))
     v1 = v + acc * step
     x1 = x + v * step + 0.5 * acc * step * step
-    if v1 > 0.0 and x1 + v1 * v1 / (2 * a_max) > hi:
+    reach = v1 * v1 / (2 * a_max) + abs(v1) * step / 2
+    if v1 > 0.0 and x1 + reach > hi:
         acc = -a_max if v > 0.0 else min(acc, 0.0)
-    elif v1 < 0.0 and x1 - v1 * v1 / (2 * a_max) < lo:
+    elif v1 < 0.0 and x1 - reach < lo:
         acc = a_max if v < 0.0 else max(acc, 0.0)
     return acc
