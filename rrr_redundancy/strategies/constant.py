@@ -41,6 +41,15 @@ def _walk(problem, name, start_segment, delta, choose, notes) -> Plan:
     return Plan(name, segs, notes)
 
 
+def _rest_optimum(problem, k, lo, hi):
+    """Return the optimum (DeltaOptimum) of one delta in [lo, hi] m over segments k..end."""
+    traj = problem.trajectory
+    poses = np.vstack([problem.segment_poses(s.index) for s in traj.segments[k:]])
+    return minimize_bracketed(lambda g: problem.cost_many(poses, g),
+                              lambda x: problem.cost(poses, x), lo, hi, problem.options.scan,
+                              problem.options.xatol)
+
+
 class NoRedundancy(Strategy):
     """The 3RRR: delta locked at 0 and its error not counted."""
 
@@ -71,18 +80,30 @@ class _DiscreteBase(Strategy):
 
     @staticmethod
     def _best(problem, k, lo, hi, notes):
-        opt = problem.optimize_segment(k, lo, hi)
-        if not math.isfinite(opt.gamma):
-            raise StrategyError(f'segment {k}: no delta in [{lo:.4f}, {hi:.4f}] m (reachable '
-                                f'without crossing a singularity) keeps it feasible; refused')
-        s_lo, s_hi = problem.stroke
-        if (lo > s_lo or hi < s_hi):
-            free = problem.optimize_segment(k, s_lo, s_hi)
-            if not lo <= free.delta <= hi and free.gamma < opt.gamma * (1 - 1e-6):
-                notes.append(f'segment {k}: the unconstrained optimum delta = {free.delta:.4f} m '
-                             f'lies beyond a singularity at the held pose; chose '
-                             f'{opt.delta:.4f} m')
-        return opt.delta
+        """Return segment k's optimal delta (m) in [lo, hi], the reachable interval."""
+        return _reachable_optimum(problem, lambda a, b: problem.optimize_segment(k, a, b), lo,
+                                  hi, notes, f'segment {k}', 'it')
+
+
+def _reachable_optimum(problem, optimize, lo, hi, notes, what, covers) -> float:
+    """
+    Return ``optimize(lo, hi).delta``: the optimum reachable at the held pose (m).
+
+    Refused (StrategyError) if nothing in [lo, hi] is feasible; a note when the optimum over
+    the whole stroke lies beyond a singularity. ``what`` and ``covers`` name the poses in the
+    texts ("segment 3", "it").
+    """
+    opt = optimize(lo, hi)
+    if not math.isfinite(opt.gamma):
+        raise StrategyError(f'{what}: no delta in [{lo:.4f}, {hi:.4f}] m (reachable without '
+                            f'crossing a singularity) keeps {covers} feasible; refused')
+    s_lo, s_hi = problem.stroke
+    if lo > s_lo or hi < s_hi:
+        free = optimize(s_lo, s_hi)
+        if not lo <= free.delta <= hi and free.gamma < opt.gamma * (1 - 1e-6):
+            notes.append(f'{what}: the unconstrained optimum delta = {free.delta:.4f} m lies '
+                         f'beyond a singularity at the held pose; chose {opt.delta:.4f} m')
+    return opt.delta
 
 
 class SingleOptimization(_DiscreteBase):
@@ -94,11 +115,8 @@ class SingleOptimization(_DiscreteBase):
         """Optimize one delta over all remaining segments; reconfigure once at the start."""
         d = _start(problem, start_segment, current_delta)
         traj = problem.trajectory
-        poses = np.vstack([problem.segment_poses(s.index) for s in traj.segments[start_segment:]])
         lo, hi = problem.safe_interval(traj.vertex_pose(start_segment), d)
-        opt = minimize_bracketed(lambda g: problem.cost_many(poses, g),
-                                 lambda x: problem.cost(poses, x), lo, hi, problem.options.scan,
-                                 problem.options.xatol)
+        opt = _rest_optimum(problem, start_segment, lo, hi)
         if not math.isfinite(opt.gamma):
             raise StrategyError('single: no delta keeps the whole trajectory feasible; refused')
         return _walk(problem, self.name, start_segment, d, lambda k, cur: opt.delta, [])
@@ -114,20 +132,49 @@ class DiscreteOptimization(_DiscreteBase):
 
 
 class DiscreteOnDemand(_DiscreteBase):
-    """Reconfigure only if the upcoming segment violates the det A or gamma threshold."""
+    """
+    Reconfigure only if the upcoming segment violates the det A or gamma threshold.
+
+    The paper's "discrete optimization in case of necessity" (Section III-A.3): before each
+    segment, check ``sign * det A >= det_min`` and ``gamma <= gamma_max`` at the current delta,
+    over the segment's sample poses (``options.on_demand_trigger = "segment"``) or at its
+    start vertex only (``"vertex"``); if any fails, reconfigure to the upcoming segment's
+    optimum (``options.on_demand_target = "segment"``, as ``discrete``) or to the one delta
+    optimal over the rest of the trajectory (``"rest"``, as ``single`` from this vertex on).
+    A delta that leaves the upcoming segment infeasible is never held, whatever the trigger.
+    """
 
     name = 'discrete_on_demand'
 
     def _choose(self, problem, k, current, lo, hi, notes):
         o = problem.options
-        poses = problem.segment_poses(k)
+        if self._fine(problem, k, current):
+            return current
+        if o.on_demand_target == 'rest':
+            return self._best_rest(problem, k, lo, hi, notes)
+        return self._best(problem, k, lo, hi, notes)
+
+    @staticmethod
+    def _fine(problem, k, current) -> bool:
+        """Return True if delta = ``current`` (m) may be held over segment k (no trigger)."""
+        o = problem.options
+        segment = problem.segment_poses(k)
+        poses = problem.trajectory.vertex_pose(k)[None] if o.on_demand_trigger == 'vertex' \
+            else segment
         ind = problem.mech.indices(poses, current, homogenization=o.homogenization)
         with np.errstate(invalid='ignore'):
             fine = (np.all(np.isfinite(ind.gamma)) and np.all(ind.gamma <= o.gamma_max)
                     and np.all(problem.sign * ind.det_a >= o.det_min))
-        if fine:
-            return current
-        return self._best(problem, k, lo, hi, notes)
+        # safety, whatever the trigger and thresholds: never hold an infeasible segment (a
+        # no-op for the segment trigger with det_min >= det_hard)
+        return bool(fine) and math.isfinite(problem.cost(segment, current))
+
+    @staticmethod
+    def _best_rest(problem, k, lo, hi, notes) -> float:
+        """Return the one delta (m) in [lo, hi] minimizing the max gamma of segments k..end."""
+        return _reachable_optimum(problem, lambda a, b: _rest_optimum(problem, k, a, b), lo, hi,
+                                  notes, f'discrete_on_demand: vertex {k}',
+                                  'the rest of the trajectory')
 
 
 class OrientationAndDelta(_DiscreteBase):

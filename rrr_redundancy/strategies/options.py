@@ -9,6 +9,11 @@ from typing import Tuple
 from ..config import interval
 
 
+#: the values of :attr:`StrategyOptions.on_demand_trigger` and ``on_demand_target``
+ON_DEMAND_TRIGGERS = ('segment', 'vertex')
+ON_DEMAND_TARGETS = ('segment', 'rest')
+
+
 class StrategyError(ValueError):
     """A strategy cannot produce a safe plan (reported, never commanded)."""
 
@@ -46,6 +51,17 @@ class StrategyOptions:
         ``discrete_orientation`` at held positions (assumed: the paper gives none).
     homogenization : str
         ``"paper"`` or ``"rigid"``, see :meth:`Mechanism.gain`.
+    on_demand_trigger : str
+        Where ``discrete_on_demand`` checks its thresholds at the current delta before the
+        upcoming segment (Section III-A.3 leaves it open): ``"segment"`` over all the sample
+        poses of the segment, ``"vertex"`` at its start pose (the vertex, position held) only.
+        Whatever the trigger, a delta that leaves the upcoming segment infeasible (a chain
+        cannot close or ``sign * det A < det_hard``) is never held.
+    on_demand_target : str
+        Where ``discrete_on_demand`` reconfigures to when the trigger fires: ``"segment"`` the
+        optimum of the upcoming segment (as ``discrete``), ``"rest"`` one delta optimal over
+        the rest of the trajectory from this vertex on (as ``single`` from there). Both within
+        the deltas reachable at the held vertex without crossing a singularity.
 
     """
 
@@ -63,6 +79,8 @@ class StrategyOptions:
     phi_v_max: float = 3.0
     phi_a_max: float = 15.0
     homogenization: str = 'paper'
+    on_demand_trigger: str = 'segment'
+    on_demand_target: str = 'segment'
 
     def __post_init__(self):
         def number(v):
@@ -86,3 +104,8 @@ class StrategyOptions:
         if self.homogenization not in ('paper', 'rigid'):
             raise ValueError(f'options.homogenization must be "paper" or "rigid", got '
                              f'{self.homogenization!r}')
+        for name, allowed in (('on_demand_trigger', ON_DEMAND_TRIGGERS),
+                              ('on_demand_target', ON_DEMAND_TARGETS)):
+            v = getattr(self, name)
+            if not isinstance(v, str) or v not in allowed:
+                raise ValueError(f'options.{name} must be one of {list(allowed)}, got {v!r}')
