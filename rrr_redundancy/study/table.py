@@ -23,7 +23,7 @@ from ..mechanism import Mechanism
 from ..strategies import Problem, run_problem, StrategyError, StrategyOptions
 from ..trajectories import load_trajectories
 
-__all__ = ['JSON_KEYS', 'STUDY_STRATEGIES', 'eta_differences', 'markdown_table',
+__all__ = ['JSON_KEYS', 'STUDY_STRATEGIES', 'eta_differences', 'json_ready', 'markdown_table',
            'paper_comparison_table', 'run_study', 'write_outputs']
 
 #: the columns of the study: the 3RRR baseline, the paper's five, the optimal variants
@@ -233,16 +233,36 @@ def gamma_table(records, strategies=STUDY_STRATEGIES) -> str:
     return '\n'.join(lines)
 
 
+def json_ready(v):
+    """
+    Return a JSON-able copy of ``v``: the study's convention for every JSON it writes.
+
+    numpy scalars become Python numbers, NaN becomes None and an infinite float the string
+    ``'Infinity'`` or ``'-Infinity'``; dicts, lists and tuples are copied recursively.
+    """
+    if isinstance(v, dict):
+        return {k: json_ready(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [json_ready(x) for x in v]
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, (np.floating, float)):
+        v = float(v)
+        if math.isnan(v):
+            return None
+        if math.isinf(v):
+            return 'Infinity' if v > 0 else '-Infinity'
+    return v
+
+
 def write_outputs(out: pathlib.Path, records):
     """Write table.json, table.csv and table.md into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
 
-    def clean(v):
-        if isinstance(v, float) and math.isinf(v):
-            return 'Infinity' if v > 0 else '-Infinity'
-        return v
     with open(out / 'table.json', 'w', encoding='utf-8') as fh:
-        json.dump([{k: clean(v) for k, v in r.items()} for r in records], fh, indent=1)
+        json.dump(json_ready(records), fh, indent=1)
     keys = list(JSON_KEYS) + ['max_gamma_mm', 'initial_delta', 'phis_deg', 'refused']
     with open(out / 'table.csv', 'w', newline='', encoding='utf-8') as fh:
         w = csv.DictWriter(fh, fieldnames=keys, extrasaction='ignore')
