@@ -3,14 +3,19 @@
 
 ``rrr-study`` runs the study of :mod:`.table`, prints the Table II analogue as Markdown, and
 writes ``table.csv``, ``table.json``, ``table.md`` and the figures ``fig3_workspace.png``,
-``fig4_t_I_phi0.png`` and ``fig5_orientation.png`` into the output folder.
-``rrr-study reconstruct`` reruns the fit of the triangles to the 3RRR column (see
-:mod:`.reconstruct`) and prints its residuals.
+``fig4_t_I_phi0.png`` and ``fig5_orientation.png`` into the output folder. Subcommands:
+
+* ``reconstruct`` reruns the fit of the triangles to the 3RRR column (:mod:`.reconstruct`),
+  prints its residuals and, with ``--family-out``, writes the fitted families;
+* ``readings`` scores the readings of strategy 3 against Table II (:mod:`.readings`);
+* ``montecarlo`` checks the first-order error model by forward kinematics (:mod:`.montecarlo`);
+* ``sensitivity`` reruns Table II with its assumptions changed (:mod:`.sensitivity`).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import pathlib
 import sys
 import time
@@ -18,13 +23,14 @@ from typing import List
 
 import numpy as np
 
-from . import reconstruct
+from . import montecarlo, readings, reconstruct, sensitivity
 from .paper import PHIS_DEG, TRAJECTORIES
-from .table import (eta_difference_table, fmt, markdown_table, run_study, STUDY_STRATEGIES,
-                    write_outputs)
+from .table import (eta_difference_table, fmt, json_ready, markdown_table, run_study,
+                    STUDY_STRATEGIES, write_outputs)
 from ..config import config_file
 from ..mechanism import Mechanism
 from ..strategies import StrategyOptions
+from ..trajectories import load_trajectories
 
 __all__ = ['Progress', 'main']
 
@@ -134,30 +140,117 @@ def _cmd_reconstruct(args) -> int:
         print(f'- {name}: seed {res.seed}, {res.working_mode} mode, max residual '
               f'{reconstruct.max_residual(res):.2f} %, mean |eta difference| to the single and '
               f'discrete columns {score:.1f} points; vertices {np.round(verts, 5).tolist()}')
+    if args.family_out:
+        configured = load_trajectories(args.trajectories or config_file('trajectories.yaml'))
+        families = {name: reconstruct.family_members(
+            [r for r in rows if r.name == name and r.working_mode == modes[0]])
+            for name in names}
+        header = FAMILY_HEADER.format(mode=modes[0], seeds=args.seeds, maxiter=args.maxiter)
+        pathlib.Path(args.family_out).write_text(reconstruct.family_yaml(
+            families, {n: t.vertices[:-1] for n, t in configured.items()}, header))
+        print(f'\nwrote {args.family_out}: ' + ', '.join(
+            f'{n} {len(m)} member(s)' for n, m in families.items()))
     return 0
+
+
+FAMILY_HEADER = """The fitted families of the reconstructed trajectories: every triangle that
+`rrr-study reconstruct` found with every finite 3RRR cell of Table II within 2 % (and t_II
+singular at -40 deg), all-{mode} working mode, {seeds} seeds per trajectory, maxiter {maxiter}.
+Near-identical fits (within 2 mm, up to the start vertex) are one member. `rrr-study
+sensitivity` reruns Table II on each member (docs/study.md). Regenerate with
+`rrr-study reconstruct --seeds {seeds} --family-out config/trajectory_family.yaml`."""
+
+
+def _cmd_readings(args) -> int:
+    mech = _mechanism(args)
+    tpath = args.trajectories or config_file('trajectories.yaml')
+    gamma_max = None if args.gamma_max_mm is None else args.gamma_max_mm * 1e-3
+    records = readings.score_readings(mech, tpath, names=args.trajectory, det_min=args.det_min,
+                                      gamma_max=gamma_max)
+    print(readings.readings_table(records) + '\n')
+    print(readings.case_table(records))
+    best = readings.best_reading(records)
+    print(f"\nbest: on_demand_trigger={best['on_demand_trigger']!r}, "
+          f"on_demand_target={best['on_demand_target']!r}")
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / 'readings.json').write_text(json.dumps(json_ready(records), indent=1))
+    print(f'wrote {out}/readings.json')
+    return 0
+
+
+def _cmd_sensitivity(args) -> int:
+    from .sensitivity_figures import sensitivity_figures   # matplotlib: only here
+    from .sensitivity_tables import markdown
+
+    mech = _mechanism(args)
+    tpath = args.trajectories or config_file('trajectories.yaml')
+    family = args.family or config_file('trajectory_family.yaml')
+    t0 = time.perf_counter()
+    results = sensitivity.run_sensitivity(mech, tpath, sweeps=args.sweep,
+                                          names=args.trajectory, family_path=family,
+                                          workers=args.workers)
+    elapsed = time.perf_counter() - t0
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / 'sensitivity.json').write_text(json.dumps(json_ready(results), indent=1))
+    text = markdown(results)
+    (out / 'sensitivity.md').write_text(text)
+    written = [] if args.no_figures else sensitivity_figures(results, out)
+    print(text)
+    print(f'wrote {out}/sensitivity.json, sensitivity.md' +
+          ''.join(f', {p.name}' for p in written) + f' ({elapsed:.1f} s for the sweeps)')
+    return 0
+
+
+def _common(parser, defaults=True):
+    """Add the options every command takes; without defaults for the subcommands' copies."""
+    def d(value):
+        return value if defaults else argparse.SUPPRESS
+    parser.add_argument('--mechanism', default=d(None),
+                        help='mechanism YAML (default: config/mechanism.yaml)')
+    parser.add_argument('--trajectories', default=d(None),
+                        help='trajectories YAML (default: the package config)')
+    parser.add_argument('--out', default=d('out/study'),
+                        help='output folder (default out/study)')
+    parser.add_argument('--trajectory', nargs='+', default=d(list(TRAJECTORIES)),
+                        help='trajectory names (default: t_I t_II t_III)')
+    parser.add_argument('--no-figures', action='store_true', default=d(False),
+                        help='skip the PNG figures')
 
 
 def main(argv=None) -> int:
     """Entry point of ``rrr-study``; returns the exit code."""
     parser = argparse.ArgumentParser(
         prog='rrr-study', description='The study of Kotlarski et al., ICRA 2010: Table II, '
-        'Figs. 3 to 5.')
-    sub = parser.add_subparsers(dest='command')
-    parser.add_argument('--mechanism', help='mechanism YAML (default: config/mechanism.yaml)')
-    parser.add_argument('--trajectories', help='trajectories YAML (default: the package config)')
-    parser.add_argument('--out', default='out/study', help='output folder (default out/study)')
-    parser.add_argument('--trajectory', nargs='+', default=list(TRAJECTORIES),
-                        help='trajectory names (default: t_I t_II t_III)')
-    parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
+        'Figs. 3 to 5, and the experiments on its claims.')
+    _common(parser)
     parser.add_argument('--homogenization', choices=['paper', 'rigid'], default='paper',
                         help='reading of eq. 7 (default: as printed)')
-    rec = sub.add_parser('reconstruct', help='refit the triangles to the 3RRR column')
-    rec.add_argument('--trajectory', nargs='+', default=list(TRAJECTORIES))
+    common = argparse.ArgumentParser(add_help=False)
+    _common(common, defaults=False)      # given after the subcommand, they win
+    sub = parser.add_subparsers(dest='command')
+    rec = sub.add_parser('reconstruct', parents=[common],
+                         help='refit the triangles to the 3RRR column')
     rec.add_argument('--working-mode', nargs='+', default=['right'], choices=['left', 'right'])
     rec.add_argument('--seed', type=int, default=0)
     rec.add_argument('--seeds', type=int, default=4, help='how many seeds from --seed on')
     rec.add_argument('--maxiter', type=int, default=500)
+    rec.add_argument('--family-out', help='write the fitted families (YAML) to this file')
+    rd = sub.add_parser('readings', parents=[common],
+                        help="score strategy 3's readings against Table II")
+    rd.add_argument('--det-min', type=float, help='lambda_1,min on |det A| (default 0.01)')
+    rd.add_argument('--gamma-max-mm', type=float, help='lambda_2,max on gamma, mm (default 0.75)')
+    mc = sub.add_parser('montecarlo', parents=[common],
+                        help='check the first-order error model (eq. 5)')
+    montecarlo.add_arguments(mc)
+    sens = sub.add_parser('sensitivity', parents=[common],
+                          help='Table II with its assumptions changed')
+    sens.add_argument('--sweep', nargs='+', default=list(sensitivity.SWEEPS),
+                      choices=list(sensitivity.SWEEPS), help='the sweeps (default: all)')
+    sens.add_argument('--family', help='families YAML (default: config/trajectory_family.yaml)')
+    sens.add_argument('--workers', type=int, help='processes (default: all local cores)')
     args = parser.parse_args(argv)
-    if args.command == 'reconstruct':
-        return _cmd_reconstruct(args)
-    return _cmd_run(args)
+    commands = {'reconstruct': _cmd_reconstruct, 'readings': _cmd_readings,
+                'montecarlo': montecarlo.command, 'sensitivity': _cmd_sensitivity}
+    return commands.get(args.command, _cmd_run)(args)

@@ -285,3 +285,49 @@ def choose(results: List[FitResult], tolerance_pct=2.0):
     if best.name == 't_I':
         verts = start_for_worst_time(verts, best.working_mode)[0]
     return best, verts, score
+
+
+def family_members(results: List[FitResult], tolerance_pct=2.0, same_tol=2e-3):
+    """
+    Return the distinct fits of one trajectory within ``tolerance_pct``, best first.
+
+    Fits whose vertices agree within ``same_tol`` (m), up to the start vertex, are one member;
+    each member is a dict with ``vertices`` (3, 2) m, ``seeds`` and ``max_residual_pct``.
+    """
+    members: List[dict] = []
+    for r in sorted((r for r in results if max_residual(r) <= tolerance_pct),
+                    key=lambda r: r.objective):
+        twin = next((m for m in members if _same_triangle(m['vertices'], r.vertices, same_tol)),
+                    None)
+        if twin is not None:
+            twin['seeds'].append(r.seed)
+            continue
+        members.append({'vertices': np.asarray(r.vertices, dtype=float), 'seeds': [r.seed],
+                        'max_residual_pct': max_residual(r)})
+    return members
+
+
+def _same_triangle(a, b, tol) -> bool:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return any(float(np.abs(np.roll(a, k, axis=0) - b).max()) < tol for k in range(3))
+
+
+def family_yaml(families: Dict[str, List[dict]], configured: Dict[str, np.ndarray],
+                header: str = '') -> str:
+    """
+    Return ``config/trajectory_family.yaml``: per trajectory, its members (see above).
+
+    ``configured`` holds the configured vertices of each trajectory (m); the member that is
+    the same triangle (within 0.5 mm) is marked ``configured: true``.
+    """
+    lines = [f'# {ln}'.rstrip() for ln in header.splitlines()] + ['family:']
+    for name, members in families.items():
+        lines.append(f'  {name}:')
+        for m in members:
+            cfg = name in configured and _same_triangle(m['vertices'], configured[name], 5e-4)
+            verts = [[round(float(x), 5), round(float(y), 5)] for x, y in m['vertices']]
+            lines += [f"    - seeds: {sorted(m['seeds'])}",
+                      f"      max_residual_pct: {m['max_residual_pct']:.2f}",
+                      f"      configured: {'true' if cfg else 'false'}",
+                      f'      vertices: {verts}']
+    return '\n'.join(lines) + '\n'
