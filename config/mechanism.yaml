@@ -19,9 +19,11 @@ mechanism:
   base_link_lengths: [0.6, 0.6, 0.6]      # l_i1, G_i -> M_i
   coupler_link_lengths: [0.6, 0.6, 0.6]   # l_i2, M_i -> P_i
   # side of the directed line G_i -> P_i on which the elbow M_i lies ("left" = counter-clockwise).
-  # All-right is the working mode of the paper's Fig. 1 as recovered by fitting the 3RRR column
-  # of Table II (docs/study.md: all-left misses it by about 10 %); Mechanism.paper() defaults
-  # to all-left, the API's documented default.
+  # All-right, with the phi labels of Table II as printed: fitted in the all-left mode, the best
+  # triangles miss the 3RRR column by 25 to 77 % (docs/study.md), but the mirror images of the
+  # all-right triangles (x -> 1.2 - x) fit it exactly as well in the all-left mode with the
+  # +-40 deg rows swapped. So the mode is a reading of the sign of phi, not a result of the
+  # fit. Mechanism.paper() defaults to all-left, the API's documented default.
   working_mode: [right, right, right]
   # active revolute joint errors: 0.025 deg each
   revolute_errors: [4.363323129985824e-04, 4.363323129985824e-04, 4.363323129985824e-04]

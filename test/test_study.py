@@ -107,3 +107,19 @@ def test_paper_table_is_complete():
     for (name, phi), (base, etas) in study.PAPER_TABLE.items():
         assert len(etas) == 5
         assert math.isinf(base[0]) == (name == 't_II' and phi == -40.0)
+
+
+@pytest.mark.parametrize('name', ['t_I', 't_II', 't_III'])
+def test_all_left_with_mirrored_triangles_fits_with_the_40_deg_rows_swapped(name):
+    """The working mode is a reading of the phi labels, not a result of the fit."""
+    verts = TRAJ[name].vertices[:-1]
+    mirrored = np.column_stack([1.2 - verts[:, 0], verts[:, 1]])[::-1]   # clockwise again
+    right = Mechanism.paper(working_mode=('right',) * 3)
+    left = Mechanism.paper(working_mode=('left',) * 3)
+    a = reconstruct.triangle_errors(right, verts, (-40.0, 0.0, 40.0), n=200)
+    b = reconstruct.triangle_errors(left, mirrored, (40.0, 0.0, -40.0), n=200)
+    for x, y in zip(a, b):
+        np.testing.assert_allclose(x, y, rtol=1e-9, atol=1e-12)
+    # and the all-left mode with the triangles as printed does not fit
+    res = reconstruct.describe(name, 'left', verts)
+    assert reconstruct.max_residual(res) > 10.0

@@ -17,17 +17,19 @@ Strategies (``STRATEGIES``):
     One delta per segment (the optimized switching pattern), reconfiguring at the vertices.
 ``discrete_on_demand``
     The paper's "discrete optimization in case of necessity": keep delta unless the upcoming
-    segment violates ``|det A| >= det_min`` or ``gamma <= gamma_max`` somewhere.
+    segment violates ``|det A| >= det_min`` or ``gamma <= gamma_max`` somewhere (the readings
+    of ``options.on_demand_trigger`` and ``on_demand_target``).
 ``continuous``
     Paper-style: delta tracks the pointwise optimum while the end-effector moves, within the
     actuator's velocity and acceleration limits.
 ``semi_continuous``
-    ``continuous`` plus a reconfiguration at every vertex to the pointwise optimum there.
+    Section III-A.5: at every vertex a reconfiguration to the upcoming segment's optimum (the
+    ``discrete`` target), then ``continuous`` tracking during the segment.
 ``continuous_optimal``
     The globally optimal delta(t) under the same limits: dynamic programming on an exact
     lattice of bounded-acceleration motions, minimizing the maximum of gamma along the path.
 ``semi_continuous_optimal``
-    ``continuous_optimal`` with free (rest-to-rest, pose held) reconfigurations at the vertices.
+    The same reconfigurations at the vertices, then the optimal motion during each segment.
 ``discrete_orientation``
     Section III-A.6 / Fig. 5: delta and the end-effector orientation optimized together per
     segment (discrete approach), both reconfigured at the vertices.

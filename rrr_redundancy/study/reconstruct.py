@@ -8,7 +8,11 @@ mode and the triangle (the time law does not enter a maximum over the path). So 
 vertices of each triangle are fitted to those cells with a global optimizer (scipy's
 differential evolution, vectorized over its population), inside the reachable workspace at all
 three orientations, clockwise, and, for t_II, with the 3RRR crossing a type-2 singularity at
--40 deg. The five strategy columns were not used: they validate the whole pipeline.
+-40 deg. The fit leaves a family of triangles (:func:`family_members`); :func:`choose` picks
+one by the paper's ``single`` and ``discrete`` columns (and, for t_I, the time of its worst
+error). The other three strategy columns were not used: they validate the pipeline. The
+mirror image of a triangle (x -> 1.2 - x) in the other working mode gives the same cells with
+the +-40 deg rows swapped, so the working mode follows from the sign of phi as printed.
 """
 
 from __future__ import annotations
