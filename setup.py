@@ -21,6 +21,8 @@ setup(
     packages=find_packages(exclude=['test', 'test.*', 'benchmarks', 'benchmarks.*']),
     data_files=data_files,
     install_requires=['numpy', 'scipy', 'PyYAML', 'setuptools'],
+    # DaskMap (rrr_redundancy.design.executors) runs the design search on a Dask cluster
+    extras_require={'dask': ['dask', 'distributed']},
     zip_safe=True,
     maintainer='rrr_redundancy maintainers',
     maintainer_email='maintainers@example.com',
@@ -34,6 +36,7 @@ setup(
         'console_scripts': [
             'rrr-accuracy-report = rrr_redundancy.study.report:main',
             'rrr-study = rrr_redundancy.study.cli:main',
+            'rrr-design = rrr_redundancy.design.cli:main',
             'rrr-mock-run = rrr_redundancy.testing.run_mock:main',
             'rrr_bringup = rrr_redundancy.nodes.bringup:main',
             'trajectory_planner = rrr_redundancy.nodes.trajectory_planner:main',

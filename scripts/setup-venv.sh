@@ -47,6 +47,9 @@ deps=(
     matplotlib
     pytest
     hypothesis
+    # the Dask executor of the design search (an extra of the package, needed by its tests)
+    dask
+    distributed
     setuptools
     wheel
     colcon-core

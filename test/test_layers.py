@@ -1,10 +1,11 @@
 """
 The layers of the package and which may import which, read from the source (no import runs).
 
-core <- strategies <- study; core <- runtime <- nodes (the runtime and the nodes also run the
-strategies); the testing harness may use everything, and only the tests and the benchmarks use
-it. ROS is imported by the nodes and the harness only; the runtime uses ROS message types, never
-rclpy. See "Layout" in README.md and the package docstring.
+core <- strategies <- study; core <- strategies <- design; core <- runtime <- nodes (the
+runtime and the nodes also run the strategies); the testing harness may use everything, and
+only the tests and the benchmarks use it. ROS is imported by the nodes and the harness only;
+the runtime uses ROS message types, never rclpy. See "Layout" in README.md and the package
+docstring.
 """
 
 import ast
@@ -22,6 +23,7 @@ LAYER_OF = {
     'actuator': 'core', 'trajectories': 'core',
     'strategies': 'strategies',
     'study': 'study',
+    'design': 'design',
     'runtime': 'runtime',
     'nodes': 'nodes', 'launch_support': 'nodes',
     'testing': 'testing',
@@ -31,6 +33,7 @@ ALLOWED = {
     'core': set(),
     'strategies': {'core'},
     'study': {'core', 'strategies'},
+    'design': {'core', 'strategies'},
     'runtime': {'core', 'strategies'},
     'nodes': {'core', 'strategies', 'runtime'},
     'testing': {'core', 'strategies', 'runtime', 'nodes'},
@@ -46,6 +49,7 @@ THIRD_PARTY = {
     'core': NUMERIC,
     'strategies': NUMERIC,
     'study': NUMERIC | {'matplotlib'},
+    'design': NUMERIC | {'matplotlib', 'dask', 'distributed'},
     'runtime': NUMERIC | ROS_MESSAGES,
     'nodes': NUMERIC | ROS_MESSAGES | ROS_CLIENT,
     'testing': NUMERIC | ROS_MESSAGES | ROS_CLIENT,
