@@ -66,7 +66,8 @@ class RestToRestMove:
         acc = np.where(t < t1, a, np.where(t <= t2, 0.0, -a))
         if T == 0.0:
             pos, vel, acc = np.zeros_like(t), np.zeros_like(t), np.zeros_like(t)
-        return self.start + sgn * pos, sgn * vel, sgn * acc
+        pos = np.clip(self.start + sgn * pos, min(self.start, self.end), max(self.start, self.end))
+        return pos, sgn * vel, sgn * acc
 
 
 @dataclasses.dataclass(frozen=True)

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 from rrr_redundancy.actuator import DeltaActuator
-from rrr_redundancy.mechanism import Mechanism
+from rrr_redundancy.mechanism import Mechanism, PrismaticActuator
 from rrr_redundancy.strategies import (get_strategy, Problem, run, STRATEGIES, StrategyError,
                                        StrategyOptions, verify_plan)
 from rrr_redundancy.trajectories import polygon
@@ -333,3 +333,21 @@ def test_closed_must_be_a_boolean_in_yaml(tmp_path):
     p.write_text('trajectories:\n  a: {vertices: [[0, 0], [1, 0], [0, 1]], closed: "false"}\n')
     with pytest.raises(ValueError, match="closed must be true or false, got 'false'"):
         load_trajectories(p)
+
+
+def test_a_move_to_a_stroke_end_never_leaves_the_stroke():
+    """d0 + s (d1 - d0) at s = 1 missed d1 by an ulp: a design search failed on it."""
+    from rrr_redundancy.actuator import RestToRestMove
+    from rrr_redundancy.strategies.plan import between
+    lo, hi = -0.35039549166466477, -0.004519549794373551
+    s = np.linspace(0.0, 1.0, 1001)
+    for a, b in ((hi, lo), (lo, hi), (0.1, 0.1)):
+        x = between(a, b, s)
+        assert x[0] == a and x[-1] == b and np.all((x >= min(a, b)) & (x <= max(a, b)))
+    move = RestToRestMove(hi, lo, 3.0, 15.0)
+    pos, _, _ = move.at(np.linspace(0.0, move.duration, 777))
+    assert np.all((pos >= lo) & (pos <= hi)) and pos[0] == hi
+    mech = Mechanism.paper(prismatic=(PrismaticActuator(1, -0.5439, (lo, hi)),))
+    problem = Problem(mech, polygon([(0.39, 0.67), (0.45, 0.30), (0.18, 0.51)], 0.0, 1.5),
+                      options=StrategyOptions(initial_delta=hi))
+    problem.move_is_safe((0.6, 0.35), 0.0, 0.0, lo, hi)      # raised ValueError before

@@ -62,8 +62,8 @@ class Reconfiguration(NamedTuple):
         if prof.end == 0.0:
             sv = np.ones_like(np.asarray(t, dtype=float))
         dd = self.delta_to - self.delta_from
-        return (self.delta_from + sv * dd, ds * dd,
-                self.phi_from + sv * (self.phi_to - self.phi_from))
+        return (between(self.delta_from, self.delta_to, sv), ds * dd,
+                between(self.phi_from, self.phi_to, sv))
 
 
 class SegmentPlan(NamedTuple):
@@ -112,6 +112,16 @@ class Plan(NamedTuple):
         """Return the added time (s) of the reconfigurations, the initial one excluded."""
         return float(sum(s.reconfiguration.duration for s in self.segments
                          if s.reconfiguration is not None and not s.reconfiguration.initial))
+
+
+def between(a, b, s):
+    """
+    Return ``a + s (b - a)`` for ``s`` in [0, 1], never beyond ``a`` or ``b``.
+
+    In floating point ``a + 1 (b - a)`` can miss ``b`` by an ulp; a move that ends at a stroke
+    end would then leave the stroke, and the core refuses such a delta.
+    """
+    return np.clip(a + np.asarray(s, dtype=float) * (b - a), min(a, b), max(a, b))
 
 
 def _hermite(tk, yk, vk, t):

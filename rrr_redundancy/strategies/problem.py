@@ -15,7 +15,7 @@ import numpy as np
 
 from .lattice import _Lattice
 from .options import StrategyError, StrategyOptions
-from .plan import _common_profile, Reconfiguration
+from .plan import _common_profile, between, Reconfiguration
 from ..actuator import DeltaActuator
 from ..optimize import minimize_bracketed
 from ..trajectories import Trajectory
@@ -100,8 +100,8 @@ class Problem:
         n = int(max(abs(d1 - d0) / 5e-4, abs(phi1 - phi0) / math.radians(0.1), 1)) + 1
         s = np.linspace(0.0, 1.0, n + 1)
         poses = np.column_stack([np.full(n + 1, xy[0]), np.full(n + 1, xy[1]),
-                                 phi0 + s * (phi1 - phi0)])
-        return bool(np.all(np.isfinite(self.feasible_gamma(poses, d0 + s * (d1 - d0)))))
+                                 between(phi0, phi1, s)])
+        return bool(np.all(np.isfinite(self.feasible_gamma(poses, between(d0, d1, s)))))
 
     def reconfiguration(self, k, d0, d1, phi0, phi1, initial) -> Reconfiguration:
         """Return the time-optimal reconfiguration at vertex k, after checking its safety."""
