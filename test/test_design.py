@@ -145,3 +145,17 @@ def test_a_dask_cluster_gives_the_local_result():
         cluster.close()
     assert remote.archive == local.archive and remote.best == local.best
     assert remote.pareto == local.pareto and remote.evaluated == local.evaluated
+
+
+def test_a_rail_that_crosses_the_work_region_is_infeasible():
+    from rrr_redundancy.design.space import rail_clearance
+    region = default_region(TASKS)
+    assert rail_clearance(PAPER_DESIGN, BASE, region) > 0.2       # 1.04 m against ~0.77 m
+    through = Design(math.radians(47.2), (-0.741, 0.408))   # the best without the condition
+    assert rail_clearance(through, BASE, region) < 0.05
+    criterion = TaskCriterion(BASE, TASKS, 'single')
+    assert criterion(through) == math.inf and math.isfinite(criterion(PAPER_DESIGN))
+    loose = TaskCriterion(BASE, TASKS, 'single', clearance=0.0)
+    assert loose(through) != criterion(through)
+    with pytest.raises(ValueError, match='clearance must be a number >= 0'):
+        TaskCriterion(BASE, TASKS, 'single', clearance=-1.0)

@@ -3,7 +3,8 @@
 
     rrr-design --out DIR [--budget N] [--seed S] [--scheduler ADDRESS] [--workers N]
                [--criterion tasks|coverage] [--strategy discrete] [--metric max_gamma|mean_eta]
-               [--tasks FILE] [--chains 1 [2 3 12 ...]] [--caps 0.1 0.2 ...] [--no-figures]
+               [--tasks FILE] [--chains 1 [2 3 12 ...]] [--caps 0.1 0.2 ...]
+               [--clearance 0.05] [--no-figures]
 
 Writes ``DIR/design.json`` (see :meth:`.search.DesignResult.record`), ``design_front.png``
 and ``design_coverage.png``, and prints a summary. Exit status 0 when the search ran (also
@@ -21,7 +22,7 @@ import sys
 from .criteria import CoverageCriterion, default_region, TaskCriterion
 from .executors import make_mapper
 from .search import CAPS, search
-from .space import PAPER_DESIGN
+from .space import CLEARANCE, PAPER_DESIGN
 from ..config import config_file
 from ..mechanism import Mechanism
 from ..trajectories import load_trajectories
@@ -75,6 +76,9 @@ def _parser():
                    help='coverage: largest gamma served well, mm (default 1)')
     p.add_argument('--det-min', type=float, default=0.01,
                    help='coverage: smallest abs det A served (default 0.01)')
+    p.add_argument('--clearance', type=float, default=CLEARANCE,
+                   help='least distance of a rail from the region the end-effector works in, '
+                   f'm (default {CLEARANCE:g}; 0: none)')
     p.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
     return p
 
@@ -87,14 +91,16 @@ def main(argv=None) -> int:
         tasks = (list(load_trajectories(args.tasks).values()) if args.tasks else
                  paper_tasks())
         coverage = CoverageCriterion(base, default_region(tasks), det_min=args.det_min,
-                                     gamma_max=args.gamma_max_mm * 1e-3)
+                                     gamma_max=args.gamma_max_mm * 1e-3,
+                                     clearance=args.clearance)
         if args.criterion == 'coverage':
             criterion = coverage
         else:
             if any(len(c) != 1 for c in args.chains):
                 raise ValueError('--chains: the tasks criterion plans one rail (the strategies '
                                  'handle one); use --criterion coverage for 2 or 3 rails')
-            criterion = TaskCriterion(base, tasks, args.strategy, args.metric)
+            criterion = TaskCriterion(base, tasks, args.strategy, args.metric,
+                                      clearance=args.clearance)
         mapper = make_mapper(args.workers, args.scheduler)
     except (ValueError, OSError) as exc:
         print(f'rrr-design: {exc}', file=sys.stderr)

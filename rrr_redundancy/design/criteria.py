@@ -13,6 +13,11 @@ The criteria a design is scored by; lower is better, ``inf`` where a design cann
     det_min`` and ``gamma <= gamma_max``; the criterion is ``1 - share``. Any number of rails
     (the best delta searched on a grid over each stroke).
 
+Both refuse (``inf``, or ``1`` for the coverage) a design whose rails come closer than
+``clearance`` (default 5 cm) to the region the end-effector works in (the tasks' convex hull,
+or the coverage region): a rail is a fixed axis on the base, and on a real bed it must not
+cross where the platform moves. ``clearance=0`` drops the condition.
+
 A criterion is a picklable callable ``criterion(design) -> float`` (the search sends it to
 worker processes) with a ``name``; ``criterion.check(design)`` raises ValueError for a design
 that cannot be evaluated at all (a rail that cannot reach the platform, too many rails),
@@ -28,13 +33,13 @@ from typing import List, Optional, Sequence
 
 import numpy as np
 
-from .space import check_reach, Design, PAPER_DESIGN
+from .space import (check_reach, CLEARANCE, Design, inside_polygon, PAPER_DESIGN,
+                    rail_clearance)
 from ..mechanism import Mechanism
 from ..strategies import Problem, run_problem, StrategyError, StrategyOptions
 from ..trajectories import Trajectory
 
-__all__ = ['CoverageCriterion', 'TaskCriterion', 'default_region', 'inside_polygon',
-           'single_max_gamma']
+__all__ = ['CoverageCriterion', 'TaskCriterion', 'default_region', 'single_max_gamma']
 
 
 class TaskCriterion:
@@ -43,7 +48,8 @@ class TaskCriterion:
     METRICS = ('max_gamma', 'mean_eta')
 
     def __init__(self, base: Mechanism, tasks: Sequence[Trajectory], strategy: str = 'discrete',
-                 metric: str = 'max_gamma', options: Optional[StrategyOptions] = None):
+                 metric: str = 'max_gamma', options: Optional[StrategyOptions] = None,
+                 clearance: float = CLEARANCE):
         if metric not in self.METRICS:
             raise ValueError(f'metric must be one of {list(self.METRICS)}, got {metric!r}')
         if not tasks:
@@ -53,6 +59,8 @@ class TaskCriterion:
         self.strategy = strategy
         self.metric = metric
         self.options = options or StrategyOptions()
+        self.clearance = _clearance(clearance)
+        self.region = default_region(self.tasks)
         self.name = f'tasks_{metric}' + ('_mm' if metric == 'max_gamma' else '_pct')
         self._poses = np.vstack([t.sample(0.01).pose for t in self.tasks])
         paper = PAPER_DESIGN.mechanism(base)
@@ -77,6 +85,8 @@ class TaskCriterion:
         except ValueError:
             if len(design.chains) != 1:
                 raise
+            return math.inf
+        if self.clearance and rail_clearance(design, self.base, self.region) < self.clearance:
             return math.inf
         mech = design.mechanism(self.base)
         opts = dataclasses.replace(self.options, initial_delta=design.initial_delta)
@@ -166,18 +176,6 @@ def single_max_gamma(problems: Sequence[Problem], refine: Sequence[int] = (11, 1
     return float(np.max(value)) * 1e3 if np.all(np.isfinite(value)) else math.inf
 
 
-def inside_polygon(points, polygon) -> np.ndarray:
-    """Return whether points (n, 2) lie inside a polygon (m, 2) (even-odd rule), bool (n,)."""
-    pts = np.asarray(points, dtype=float)
-    poly = np.asarray(polygon, dtype=float)
-    x, y = pts[:, 0][:, None], pts[:, 1][:, None]
-    ax, ay = poly[:, 0][None, :], poly[:, 1][None, :]
-    bx, by = np.roll(poly[:, 0], -1)[None, :], np.roll(poly[:, 1], -1)[None, :]
-    with np.errstate(divide='ignore', invalid='ignore'):
-        crosses = ((ay > y) != (by > y)) & (x < (bx - ax) * (y - ay) / (by - ay) + ax)
-    return np.count_nonzero(crosses, axis=1) % 2 == 1
-
-
 class CoverageCriterion:
     """Score a design by the share of a task region it serves well; see the module docstring."""
 
@@ -186,7 +184,8 @@ class CoverageCriterion:
     def __init__(self, base: Mechanism, region, phi_range=(-math.radians(40.0),
                                                            math.radians(40.0)),
                  det_min: float = 0.01, gamma_max: float = 1e-3, step: float = 0.01,
-                 n_phi: int = 5, n_delta: Sequence[int] = (41, 11, 7)):
+                 n_phi: int = 5, n_delta: Sequence[int] = (41, 11, 7),
+                 clearance: float = CLEARANCE):
         region = np.asarray(region, dtype=float)
         if region.ndim != 2 or region.shape[1] != 2 or len(region) < 3 or not np.all(
                 np.isfinite(region)):
@@ -202,6 +201,7 @@ class CoverageCriterion:
         if isinstance(n_phi, bool) or not isinstance(n_phi, int) or n_phi < 1:
             raise ValueError(f'n_phi must be a positive integer, got {n_phi!r}')
         self.base, self.region, self.phi_range = base, region, (lo, hi)
+        self.clearance = _clearance(clearance)
         self.det_min, self.gamma_max, self.n_delta = float(det_min), float(gamma_max), n_delta
         x0, y0 = region.min(axis=0)
         x1, y1 = region.max(axis=0)
@@ -243,7 +243,16 @@ class CoverageCriterion:
             self.check(design)
         except ValueError:
             return 1.0
+        if self.clearance and rail_clearance(design, self.base, self.region) < self.clearance:
+            return 1.0
         return 1.0 - float(np.mean(self.covered(design)))
+
+
+def _clearance(value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+            math.isfinite(value) and value >= 0.0):
+        raise ValueError(f'clearance must be a number >= 0 (m), got {value!r}')
+    return float(value)
 
 
 def default_region(tasks: List[Trajectory]) -> np.ndarray:

@@ -67,7 +67,8 @@ def coverage_maps(coverage: CoverageCriterion, designs: Sequence[Tuple[str, Desi
     xy = coverage.poses[:, :2]
     keys, inverse = np.unique(np.round(xy, 9), axis=0, return_inverse=True)
     inverse = inverse.ravel()
-    fig, axes = plt.subplots(1, len(designs), figsize=(4.2 * len(designs), 3.9), squeeze=False)
+    fig, axes = plt.subplots(1, len(designs), figsize=(4.2 * len(designs), 4.2), squeeze=False,
+                             sharex=True, sharey=True)
     for ax, (label, design) in zip(axes[0], designs):
         share = np.bincount(inverse, weights=coverage.covered(design), minlength=len(keys))
         share /= np.bincount(inverse, minlength=len(keys))

@@ -21,8 +21,8 @@ import numpy as np
 
 from ..mechanism import Mechanism, PrismaticActuator
 
-__all__ = ['ALPHA_BOUNDS', 'CENTRE_BOUNDS', 'Design', 'LENGTH_BOUNDS', 'PAPER_DESIGN',
-           'check_reach']
+__all__ = ['ALPHA_BOUNDS', 'CENTRE_BOUNDS', 'CLEARANCE', 'Design', 'LENGTH_BOUNDS',
+           'PAPER_DESIGN', 'check_reach', 'inside_polygon', 'rail_clearance']
 
 #: search bounds of the rail direction (rad)
 ALPHA_BOUNDS = (-math.pi / 2, math.pi / 2)
@@ -32,6 +32,8 @@ CENTRE_BOUNDS = (-0.6, 0.6)
 LENGTH_BOUNDS = (0.02, 1.2)
 #: the error of a design's prismatic actuators (m): the paper's 40 um
 PRISMATIC_ERROR = 40e-6
+#: the default clearance (m) between a rail and the region the end-effector works in
+CLEARANCE = 0.05
 
 
 @dataclasses.dataclass(frozen=True)
@@ -121,6 +123,18 @@ class Design:
 PAPER_DESIGN = Design(0.0, (-0.5, 0.5), (1,))
 
 
+def inside_polygon(points, polygon) -> np.ndarray:
+    """Return whether points (n, 2) lie inside a polygon (m, 2) (even-odd rule), bool (n,)."""
+    pts = np.asarray(points, dtype=float)
+    poly = np.asarray(polygon, dtype=float)
+    x, y = pts[:, 0][:, None], pts[:, 1][:, None]
+    ax, ay = poly[:, 0][None, :], poly[:, 1][None, :]
+    bx, by = np.roll(poly[:, 0], -1)[None, :], np.roll(poly[:, 1], -1)[None, :]
+    with np.errstate(divide='ignore', invalid='ignore'):
+        crosses = ((ay > y) != (by > y)) & (x < (bx - ax) * (y - ay) / (by - ay) + ax)
+    return np.count_nonzero(crosses, axis=1) % 2 == 1
+
+
 def check_reach(design: Design, base: Mechanism, poses) -> None:
     """
     Refuse (ValueError) a design with a rail that cannot reach the platform at any task pose.
@@ -146,3 +160,28 @@ def check_reach(design: Design, base: Mechanism, poses) -> None:
                              f'platform: its base joint stays {d.min():.3f} to {d.max():.3f} m '
                              f'from the platform point at every task pose, beyond the reach '
                              f'[{abs(l1 - l2):.3f}, {l1 + l2:.3f}] m of the chain')
+
+
+def rail_clearance(design: Design, base: Mechanism, region) -> float:
+    """
+    Return the smallest distance (m) between the design's rails and a region (a polygon).
+
+    Negative where a rail enters the region. A rail is a fixed axis on the base: on a real
+    bed it must stay clear of where the platform moves, which the kinematic criteria do not
+    see. Sampled on 201 points of each rail (every 6 mm at most).
+    """
+    poly = np.asarray(region, dtype=float)
+    s = np.linspace(design.stroke[0], design.stroke[1], 201)
+    u = np.array([math.cos(design.alpha), math.sin(design.alpha)])
+    a, b = poly, np.roll(poly, -1, axis=0)
+    ab = b - a
+    worst = math.inf
+    for chain in design.chains:
+        pts = base.base_joints[chain - 1][None, :] + s[:, None] * u[None, :]     # (201, 2)
+        t = np.clip(np.einsum('pek,ek->pe', pts[:, None, :] - a[None], ab) /
+                    np.einsum('ek,ek->e', ab, ab)[None], 0.0, 1.0)
+        d = np.linalg.norm(pts[:, None, :] - (a[None] + t[..., None] * ab[None]), axis=-1)
+        d = d.min(axis=1)
+        d = np.where(inside_polygon(pts, poly), -d, d)
+        worst = min(worst, float(d.min()))
+    return worst
