@@ -16,6 +16,9 @@ strategies (on the core)
 study (on the core and the strategies)
     :mod:`~rrr_redundancy.study` -- Table II, Figs. 3 to 5, the reconstruction of the paper's
     trajectories, ``rrr-study`` and ``rrr-accuracy-report``.
+design (on the core and the strategies)
+    :mod:`~rrr_redundancy.design` -- the design optimization of the redundant actuators,
+    ``rrr-design``.
 runtime (on the core and the strategies; ROS message types, never rclpy)
     :mod:`~rrr_redundancy.runtime` -- every decision of the nodes as plain Python.
 nodes (on everything above; rclpy)
