@@ -121,6 +121,7 @@ def test_rrr_design_writes_the_json_and_figures(tmp_path, capsys):
                                    'length_m': 1.0, 'criterion': rec['paper_design'][
                                        'criterion']}
     assert set(rec['best']) == {'alpha_deg', 'stroke', 'chains', 'length_m', 'criterion'}
+    assert rec['best_by_chains'] == [rec['best']]
     assert rec['pareto'] and rec['best']['criterion'] <= rec['paper_design']['criterion']
     assert (tmp_path / 'design_front.png').stat().st_size > 1000
     assert (tmp_path / 'design_coverage.png').stat().st_size > 1000

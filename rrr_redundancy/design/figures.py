@@ -67,7 +67,7 @@ def coverage_maps(coverage: CoverageCriterion, designs: Sequence[Tuple[str, Desi
     xy = coverage.poses[:, :2]
     keys, inverse = np.unique(np.round(xy, 9), axis=0, return_inverse=True)
     inverse = inverse.ravel()
-    fig, axes = plt.subplots(1, len(designs), figsize=(4.2 * len(designs), 4.2), squeeze=False,
+    fig, axes = plt.subplots(1, len(designs), figsize=(4.6 * len(designs), 4.6), squeeze=False,
                              sharex=True, sharey=True)
     for ax, (label, design) in zip(axes[0], designs):
         share = np.bincount(inverse, weights=coverage.covered(design), minlength=len(keys))
@@ -83,8 +83,10 @@ def coverage_maps(coverage: CoverageCriterion, designs: Sequence[Tuple[str, Desi
             ax.plot([a[0], b[0]], [a[1], b[1]], '-', color='tab:red', lw=2.5)
         ax.plot(*coverage.base.base_joints.T, 'k^', ms=6)
         ax.set_aspect('equal')
-        ax.set_title(f'{label}: {100 * float(np.mean(coverage.covered(design))):.1f} % '
-                     f'served\n{design}', fontsize=7)
+        ax.set_title(f'{label}: {100 * float(np.mean(coverage.covered(design))):.1f} % served\n'
+                     f'alpha {design.alpha_deg:+.1f} deg, stroke [{design.stroke[0]:+.3f}, '
+                     f'{design.stroke[1]:+.3f}] m\non chain(s) {list(design.chains)}',
+                     fontsize=7)
         ax.tick_params(labelsize=7)
     fig.colorbar(sc, ax=axes[0].tolist(), shrink=0.8, label='share of orientations served')
     fig.savefig(path, dpi=110)

@@ -53,7 +53,16 @@ class DesignResult(NamedTuple):
                 'paper_design': self.paper[0].record(num(self.paper[1])),
                 'best': self.best[0].record(num(self.best[1])),
                 'pareto': [d.record(num(v)) for d, v in self.pareto],
+                'best_by_chains': [d.record(num(v)) for d, v in self.best_by_chains()],
                 'settings': self.settings, 'seconds': self.seconds}
+
+    def best_by_chains(self) -> List[Tuple[Design, float]]:
+        """Return the best design of each chain set searched, in the order searched."""
+        out = {}
+        for d, v in self.archive:
+            if d.chains not in out or (v, d.length) < (out[d.chains][1], out[d.chains][0].length):
+                out[d.chains] = (d, v)
+        return list(out.values())
 
 
 class _Objective:
