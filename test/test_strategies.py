@@ -351,3 +351,20 @@ def test_a_move_to_a_stroke_end_never_leaves_the_stroke():
     problem = Problem(mech, polygon([(0.39, 0.67), (0.45, 0.30), (0.18, 0.51)], 0.0, 1.5),
                       options=StrategyOptions(initial_delta=hi))
     problem.move_is_safe((0.6, 0.35), 0.0, 0.0, lo, hi)      # raised ValueError before
+
+
+@pytest.mark.parametrize('name', ['continuous', 'continuous_optimal', 'semi_continuous',
+                                  'semi_continuous_optimal'])
+def test_a_plan_starts_exactly_at_the_current_delta(name):
+    """A start within switch_tol of delta was a jump that verify_plan did not see."""
+    traj = polygon([(0.39, 0.67), (0.45, 0.30), (0.18, 0.51)], 0.0, 1.5)
+    problem = Problem(Mechanism.paper(working_mode=('right',) * 3), traj)
+    free = get_strategy(name).plan(problem)
+    current = free.segments[0].delta_start + 8e-5          # within switch_tol (0.1 mm)
+    plan = get_strategy(name).plan(problem, 0, current)
+    first = plan.segments[0]
+    start = first.reconfiguration.delta_from if first.reconfiguration else first.delta_start
+    assert start == current
+    verify_plan(problem, plan, current)
+    with pytest.raises(StrategyError, match='not at the current delta'):
+        verify_plan(problem, plan, current + 1e-6)

@@ -196,7 +196,7 @@ class PlanExecutor:
         self.problem = Problem(self.mech, self.trajectory, self.actuator, self.options)
         try:
             self.plan = get_strategy(self.strategy).plan(self.problem, start_segment, current)
-            verify_plan(self.problem, self.plan)   # feasible all along, delta within limits
+            verify_plan(self.problem, self.plan, current)   # from delta, feasible, limits
         except (StrategyError, ValueError) as exc:
             self.plan = None
             self._fault(f'plan refused: {exc}')

@@ -86,18 +86,22 @@ class _Lattice:
             out[rows] += np.clip(off, -0.5, 0.5) * self.h
         return out
 
-    def solve(self, start_delta: Optional[float] = None):
+    def solve(self, start_delta: Optional[float] = None, start_range=None):
         """
         Return the minimax-optimal lattice path, or None if there is no feasible one.
 
         Stage 1 minimizes the maximum of gamma over the samples; stage 2, among the paths that
         reach it, the sum of gamma (so that the path is also good on average and does not
-        wander). ``start_delta`` fixes the start (else it is free: the initial reconfiguration
-        is not counted). Delta starts and ends at rest. Returns ``(g_star, path_i, path_j)``:
-        the largest gamma (m) and the delta and velocity indices (n_t,) of the path.
+        wander). ``start_delta`` fixes the start at the nearest lattice delta, ``start_range``
+        ``(lo, hi)`` (m) allows any start in it, else the start is free (the initial
+        reconfiguration is not counted). Delta starts and ends at rest. Returns ``(g_star,
+        path_i, path_j)``: the largest gamma (m) and the delta and velocity indices (n_t,).
         """
-        start = None if start_delta is None else \
-            int(np.argmin(np.abs(self.delta - start_delta)))
+        start = None
+        if start_delta is not None:
+            start = int(np.argmin(np.abs(self.delta - start_delta)))
+        elif start_range is not None:
+            start = (self.delta >= start_range[0]) & (self.delta <= start_range[1])
         return _two_stage_dp(self.gamma, self.jmax, start)
 
     def solve_segment(self, problem, n: int, start_delta: float):
@@ -128,7 +132,8 @@ def _two_stage_dp(gamma, jmax, start):
     """
     Minimax, then least-sum, lattice DP over a gamma table (n_t, nd); None if infeasible.
 
-    ``start``: the fixed start index (at rest), or None for a free start. Returns ``(g_star,
+    ``start``: the fixed start index (at rest), a boolean mask (nd,) of the allowed starts,
+    or None for a free start. Returns ``(g_star,
     path_i, path_j)``: the largest gamma and the index paths (n_t,) of delta and velocity.
     """
     g_star, _ = _dp(gamma, jmax, start, None)
@@ -154,6 +159,8 @@ def _dp(gamma, jmax, start, bound):
     value = np.full((nd, nj), np.inf)
     if start is None:
         value[:, jm] = g[0]
+    elif isinstance(start, np.ndarray):              # a mask of the allowed starts
+        value[:, jm] = np.where(start, g[0], np.inf)
     else:
         value[start, jm] = g[0, start]
     ii, jj = np.meshgrid(np.arange(nd), np.arange(nj) - jm, indexing='ij')
@@ -202,7 +209,8 @@ def _segments_from_path(problem, lattice, start_segment, delta, velocity, moves,
         k0, k1 = int(lattice.k_vertex[n]), int(lattice.k_vertex[n + 1])
         rec = None
         if n == 0:
-            if abs(delta[0] - current_delta) > problem.options.switch_tol:
+            # any difference, however small, is a checked move: the plan starts where delta is
+            if float(delta[0]) != float(current_delta):
                 rec = problem.reconfiguration(seg.index, current_delta, float(delta[0]),
                                               seg.phi, seg.phi, start_segment == 0)
         elif k0 in moves:

@@ -9,7 +9,7 @@ limits; :func:`metrics` gives the maxima of the errors over a run.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import NamedTuple, Optional
 
 import numpy as np
 
@@ -68,15 +68,25 @@ def simulate(problem: Problem, plan: Plan, redundant=True) -> Timeline:
     return Timeline(t, tm, pose, d, v, ind.gamma, ind.det_a, ind.dxy, ind.dphi, phase, segment)
 
 
-def verify_plan(problem: Problem, plan: Plan) -> Timeline:
+def verify_plan(problem: Problem, plan: Plan, current_delta: Optional[float] = None) -> Timeline:
     """
     Simulate a plan and refuse it (StrategyError) unless it stays feasible all along.
 
     Feasible: every sample reachable and ``sign * det A >= det_hard``, reconfigurations
-    included. The study reports unsafe plans as they are (a heuristic that runs into a
-    singularity shows an infinite error, as the paper's strategy 4 on t_II); anything that
-    commands the hardware must call this first. Returns the timeline.
+    included; with ``current_delta`` (m), the plan must also start there (its first
+    reconfiguration, or its first segment, within 1e-9 m): a plan that starts elsewhere
+    would command a jump. The study reports unsafe plans as they are (a heuristic that runs
+    into a singularity shows an infinite error, as the paper's strategy 4 on t_II); anything
+    that commands the hardware must call this first. Returns the timeline.
     """
+    if current_delta is not None and plan.segments:
+        first = plan.segments[0]
+        start = first.reconfiguration.delta_from if first.reconfiguration is not None \
+            else first.delta_start
+        if abs(start - float(current_delta)) > 1e-9:
+            raise StrategyError(f'{plan.strategy}: the plan starts at delta = {start:.9f} m, '
+                                f'not at the current delta {float(current_delta):.9f} m; '
+                                f'refused')
     _check_dynamics(problem, plan)
     tl = simulate(problem, plan)
     with np.errstate(invalid='ignore'):

@@ -46,15 +46,15 @@ class ContinuousOptimal(Strategy):
         notes = [f'lattice optimum: max gamma {g_star * 1e3:.4f} mm on a {lat.dt * 1e3:.0f} ms '
                  f'x {lat.h * 1e3:.2f} mm lattice']
         if not lo <= d0 <= hi:
-            # the free start is beyond a singularity from the current delta: fix the start
-            start = lat.best_within(0, lo, hi)
-            sol = lat.solve(start_delta=start)
+            # the free start is beyond a singularity from the current delta: the best path
+            # among the starts reachable without crossing it
+            sol = lat.solve(start_range=(lo, hi))
             if sol is None:
                 raise StrategyError(f'{self.name}: no feasible start reachable from delta = '
                                     f'{d:.4f} m without crossing a singularity; refused')
             g_star, pi, pj = sol
-            notes.append(f'start fixed at delta = {start:.4f} m (the free optimum lies '
-                         f'beyond a singularity at the start pose)')
+            notes.append(f'start within [{lo:.4f}, {hi:.4f}] m, at {lat.delta[pi[0]]:.4f} m '
+                         f'(the free optimum lies beyond a singularity at the start pose)')
         segs = _segments_from_path(problem, lat, start_segment, lat.delta[pi],
                                    pj * lat.vstep, {}, d)
         return Plan(self.name, segs, notes)
