@@ -31,7 +31,7 @@ def strategy_single(design):
 @pytest.mark.parametrize('design', [PAPER_DESIGN, Design(0.9119, (-0.3798, 0.2306)),
                                     Design(-0.4, (-0.2, 0.45)), Design(0.2, (-0.1, 0.1))])
 def test_the_fast_single_criterion_is_the_strategy_s_own_optimum(design):
-    fast = TaskCriterion(BASE, TASKS, 'single')(design)
+    fast = TaskCriterion(BASE, TASKS, 'single', clearance=0.0)(design)
     assert fast == pytest.approx(strategy_single(design), rel=1e-4)
 
 
@@ -62,7 +62,7 @@ def test_bad_designs_are_refused_by_name():
 
 
 def test_coverage_counts_what_a_brute_force_check_counts():
-    cov = CoverageCriterion(BASE, default_region(TASKS), step=0.05, n_phi=3)
+    cov = CoverageCriterion(BASE, default_region(TASKS), step=0.05, n_phi=3, clearance=0.0)
     design = Design(0.3, (-0.3, 0.2), (1, 3))
     covered = cov.covered(design)
     mech = design.mechanism(BASE)
@@ -72,7 +72,7 @@ def test_coverage_counts_what_a_brute_force_check_counts():
         for a in grid:
             for b in grid:
                 ev = mech.evaluate(tuple(cov.poses[n]), (a, b))
-                ok |= bool(ev.reachable and abs(ev.det_a) >= 0.01 and ev.gamma <= 1e-3)
+                ok |= bool(ev.reachable and cov.sign * ev.det_a >= 0.01 and ev.gamma <= 1e-3)
         assert ok == covered[n]
     assert cov(design) == pytest.approx(1.0 - covered.mean())
 
@@ -81,15 +81,18 @@ def test_search_is_seeded_and_its_front_is_non_dominated():
     criterion = TaskCriterion(BASE, TASKS, 'single')
     with LocalMap(1) as m:
         a = search(criterion, m, budget=120, seed=3, caps=(0.2, 1.2))
+    with LocalMap(2) as m:
         b = search(criterion, m, budget=120, seed=3, caps=(0.2, 1.2))
     assert a.evaluated == b.evaluated >= 120
-    assert [(d, v) for d, v in a.archive] == [(d, v) for d, v in b.archive]
-    assert a.best[1] <= a.paper[1] and a.best[1] == min(v for _, v in a.archive)
+    assert a.archive == b.archive and a.pareto == b.pareto and a.best == b.best
+    # the fast single path: the front is re-scored by the full runs (within 1e-4 of it)
+    assert a.best[1] <= a.paper[1] and a.best == min(a.pareto, key=lambda p: p[1])
+    assert a.best[1] == pytest.approx(min(v for _, v in a.archive), rel=1e-4)
     front = a.pareto
-    assert front == pareto_front(a.archive) and front
+    assert front == pareto_front(front) and front
     finite = [(d, v) for d, v in a.archive if math.isfinite(v)]
     for f, fv in front:                  # no design is shorter or as short and better
-        assert not any(d.length <= f.length and v < fv for d, v in finite)
+        assert not any(d.length <= f.length and v < fv * (1 - 1e-4) for d, v in finite)
     lengths = [f.length for f, _ in front]
     assert lengths == sorted(lengths) and [v for _, v in front] == sorted(
         (v for _, v in front), reverse=True)
@@ -107,7 +110,8 @@ class Nothing:
 def test_a_criterion_no_design_meets_says_so():
     with LocalMap(1) as m:
         res = search(Nothing(), m, budget=60, seed=0, caps=(1.2,))
-    assert not res.feasible and 'no design of the 60 evaluated meets' in res.message
+    assert res.evaluated >= 60 and not res.feasible
+    assert f'no design of the {res.evaluated} evaluated meets' in res.message
     rec = res.record()
     assert rec['best']['criterion'] is None and rec['pareto'] == []
 
@@ -148,12 +152,17 @@ def test_a_dask_cluster_gives_the_local_result():
     assert remote.pareto == local.pareto and remote.evaluated == local.evaluated
 
 
-def test_a_rail_that_crosses_the_work_region_is_infeasible():
+def test_a_rail_that_crosses_the_platform_s_way_is_infeasible():
+    from rrr_redundancy.design.criteria import swept_region
     from rrr_redundancy.design.space import rail_clearance
-    region = default_region(TASKS)
-    assert rail_clearance(PAPER_DESIGN, BASE, region) > 0.2       # 1.04 m against ~0.77 m
-    through = Design(math.radians(47.2), (-0.741, 0.408))   # the best without the condition
-    assert rail_clearance(through, BASE, region) < 0.05
+    region = swept_region(BASE, np.vstack([t.sample(0.01).pose for t in TASKS]))
+    assert region.shape[1] == 2 and len(region) >= 3
+    assert rail_clearance(PAPER_DESIGN, BASE, region) > 0.1       # 1.04 m against ~0.89 m
+    # the best design of the first search, against the hull of E only: 5.5 cm clear of E's
+    # path, 0.2 mm from a platform joint
+    through = Design(math.radians(47.1), (-0.648, 0.454))
+    assert rail_clearance(through, BASE, default_region(TASKS)) > 0.05
+    assert rail_clearance(through, BASE, region) < 0.01
     criterion = TaskCriterion(BASE, TASKS, 'single')
     assert criterion(through) == math.inf and math.isfinite(criterion(PAPER_DESIGN))
     loose = TaskCriterion(BASE, TASKS, 'single', clearance=0.0)

@@ -14,9 +14,11 @@ The criteria a design is scored by; lower is better, ``inf`` where a design cann
     (the best delta searched on a grid over each stroke).
 
 Both refuse (``inf``, or ``1`` for the coverage) a design whose rails come closer than
-``clearance`` (default 5 cm) to the region the end-effector works in (the tasks' convex hull,
-or the coverage region): a rail is a fixed axis on the base, and on a real bed it must not
-cross where the platform moves. ``clearance=0`` drops the condition.
+``clearance`` (default 5 cm) to where the platform moves (:func:`swept_region`: the convex
+hull of E and every platform joint over the task poses, or the coverage poses): a rail is a
+fixed axis on the base, and on a real bed it must not cross the platform's way.
+``clearance=0`` drops the condition. The coverage counts a pose only in the assembly mode of
+the nominal robot at the region's centre (the sign of det A), as the strategies do.
 
 A criterion is a picklable callable ``criterion(design) -> float`` (the search sends it to
 worker processes) with a ``name``; ``criterion.check(design)`` raises ValueError for a design
@@ -39,7 +41,8 @@ from ..mechanism import Mechanism
 from ..strategies import Problem, run_problem, StrategyError, StrategyOptions
 from ..trajectories import Trajectory
 
-__all__ = ['CoverageCriterion', 'TaskCriterion', 'default_region', 'single_max_gamma']
+__all__ = ['CoverageCriterion', 'TaskCriterion', 'default_region', 'single_max_gamma',
+           'swept_region']
 
 
 class TaskCriterion:
@@ -60,9 +63,10 @@ class TaskCriterion:
         self.metric = metric
         self.options = options or StrategyOptions()
         self.clearance = _clearance(clearance)
-        self.region = default_region(self.tasks)
         self.name = f'tasks_{metric}' + ('_mm' if metric == 'max_gamma' else '_pct')
         self._poses = np.vstack([t.sample(0.01).pose for t in self.tasks])
+        #: (m, 2) where the platform moves: the hull of E and every platform joint
+        self.swept = swept_region(base, self._poses)
         paper = PAPER_DESIGN.mechanism(base)
         self._baselines = []
         for t in self.tasks:
@@ -80,20 +84,43 @@ class TaskCriterion:
 
     def __call__(self, design: Design) -> float:
         """Return the criterion (mm or %), inf if a task has no safe plan."""
-        try:
-            self.check(design)
-        except ValueError:
-            if len(design.chains) != 1:
-                raise
-            return math.inf
-        if self.clearance and rail_clearance(design, self.base, self.region) < self.clearance:
+        return self._score(design, self.fast)
+
+    @property
+    def fast(self) -> bool:
+        """Whether designs are scored by :func:`single_max_gamma` (see :meth:`confirm`)."""
+        return self.strategy == 'single' and self.metric == 'max_gamma'
+
+    def confirm(self, design: Design) -> float:
+        """
+        Return the criterion by the full runs, as :func:`~rrr_redundancy.strategies.run` does.
+
+        The fast path of ``single`` scores the plan's optimum; the full run also checks the
+        move to it and every 1 ms sample. The search re-scores its best and its front so.
+        """
+        return self._score(design, False)
+
+    def _score(self, design: Design, fast: bool) -> float:
+        if len(design.chains) != 1:
+            self.check(design)                  # raises: the strategies plan one rail
+        if self.check_clear(design) is not None:
             return math.inf
         mech = design.mechanism(self.base)
         opts = dataclasses.replace(self.options, initial_delta=design.initial_delta)
         with np.errstate(invalid='ignore', over='ignore'):
-            if self.strategy == 'single' and self.metric == 'max_gamma':
+            if fast:
                 return single_max_gamma([Problem(mech, t, options=opts) for t in self.tasks])
             return self._runs(mech, opts)
+
+    def check_clear(self, design: Design):
+        """Return why ``design`` is out (a message), or None if it can be run."""
+        try:
+            self.check(design)
+        except ValueError as exc:
+            return str(exc)
+        if self.clearance and rail_clearance(design, self.base, self.swept) < self.clearance:
+            return f'a rail comes closer than {self.clearance} m to where the platform moves'
+        return None
 
     def _runs(self, mech, opts) -> float:
         values = []
@@ -215,6 +242,12 @@ class CoverageCriterion:
         #: (n, 3) the sample poses of the region
         self.poses = np.column_stack([np.repeat(xy, len(phis), axis=0),
                                       np.tile(phis, len(xy))])
+        #: (m, 2) where the platform moves over them: the hull of E and every platform joint
+        self.swept = swept_region(base, self.poses)
+        centre = np.array([*xy.mean(axis=0), 0.5 * (lo + hi)])
+        det0 = PAPER_DESIGN.mechanism(base).det_a(centre, 0.0)
+        #: the sign of det A of the assembly mode served (the nominal robot's at the centre)
+        self.sign = -1.0 if (math.isfinite(det0) and det0 < 0.0) else 1.0
 
     def check(self, design: Design) -> None:
         """Raise ValueError if ``design`` cannot be scored (a rail that cannot reach)."""
@@ -233,7 +266,7 @@ class CoverageCriterion:
             d = deltas[None, :, 0] if k == 1 else deltas[None, :, :]
             ind = mech.indices(p, d)
             with np.errstate(invalid='ignore'):
-                ok = (np.abs(ind.det_a) >= self.det_min) & (ind.gamma <= self.gamma_max)
+                ok = (self.sign * ind.det_a >= self.det_min) & (ind.gamma <= self.gamma_max)
             out[a:a + chunk] = ok.any(axis=1)
         return out
 
@@ -243,7 +276,7 @@ class CoverageCriterion:
             self.check(design)
         except ValueError:
             return 1.0
-        if self.clearance and rail_clearance(design, self.base, self.region) < self.clearance:
+        if self.clearance and rail_clearance(design, self.base, self.swept) < self.clearance:
             return 1.0
         return 1.0 - float(np.mean(self.covered(design)))
 
@@ -253,6 +286,19 @@ def _clearance(value) -> float:
             math.isfinite(value) and value >= 0.0):
         raise ValueError(f'clearance must be a number >= 0 (m), got {value!r}')
     return float(value)
+
+
+def swept_region(base: Mechanism, poses) -> np.ndarray:
+    """Return the convex hull (m, 2) of E and every platform joint P_i over poses (n, 3)."""
+    from scipy.spatial import ConvexHull
+
+    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    pts = [poses[:, :2]]
+    for px, py in base.platform_points:
+        pts.append(np.column_stack([poses[:, 0] + c * px - s * py, poses[:, 1] + s * px + c * py]))
+    pts = np.vstack(pts)
+    return pts[ConvexHull(pts).vertices]
 
 
 def default_region(tasks: List[Trajectory]) -> np.ndarray:

@@ -6,9 +6,13 @@ scipy's differential evolution minimizes the criterion over ``(alpha, centre, le
 the bounds of :mod:`.space` (length at most the cap), with its population evaluated through a
 mapper (:mod:`.executors`: all local cores, or a Dask cluster) and ``updating='deferred'``, so
 the result depends only on the seed, never on the number of workers or where they run. Each
-run gets ``budget / runs`` evaluations (no early stop) and its own seed spawned from ``seed``.
+run gets ``budget / runs`` evaluations and its own seed spawned from ``seed``: ``atol = -1``
+keeps differential evolution from stopping early, even when every energy is equal (all
+infeasible, say).
 Every evaluated design is kept; the Pareto front of stroke length against the criterion is
-taken over all of them.
+taken over all of them. A criterion with a fast approximate path (``criterion.fast``, as
+:class:`~.criteria.TaskCriterion` under ``single``) has its front and the paper's design
+re-scored by ``criterion.confirm`` (the full runs); designs that fail it drop out.
 """
 
 from __future__ import annotations
@@ -79,7 +83,9 @@ class _Objective:
         except Exception as exc:  # noqa: B902 - any failure, named with its design
             raise RuntimeError(f'{self.criterion.name} of the design ({design}): '
                                f'{type(exc).__name__}: {exc}') from exc
-        return value if math.isfinite(value) else 1e30      # DE needs finite numbers
+        if math.isnan(value):
+            raise RuntimeError(f'{self.criterion.name} of the design ({design}) is NaN')
+        return value        # inf is infeasible; with an inf energy DE never stops early
 
 
 class _Recorder:
@@ -92,8 +98,7 @@ class _Recorder:
         xs = [np.asarray(x, dtype=float) for x in iterable]
         values = list(self.mapper(func, xs))
         for x, v in zip(xs, values):
-            self.archive.append((Design.from_vector(x, self.chains),
-                                 math.inf if v >= 1e30 else float(v)))
+            self.archive.append((Design.from_vector(x, self.chains), float(v)))
         return values
 
 
@@ -151,17 +156,23 @@ def search(criterion, mapper, budget: int = 2000, seed: int = 0,
     for (chains, cap), child in zip(runs, np.random.SeedSequence(seed).spawn(len(runs))):
         bounds = [ALPHA_BOUNDS, CENTRE_BOUNDS, (LENGTH_BOUNDS[0], cap)]
         differential_evolution(_Objective(criterion, chains), bounds, maxiter=maxiter,
-                               popsize=popsize, tol=0.0, atol=0.0, polish=False,
+                               popsize=popsize, tol=0.0, atol=-1.0, polish=False,
                                updating='deferred', init='latinhypercube',
                                rng=int(child.generate_state(1)[0]),
                                workers=_Recorder(mapper, chains, archive))
     paper_value = mapper(criterion, [PAPER_DESIGN])[0]
-    best = min(archive, key=lambda p: (p[1], p[0].length))
+    front = pareto_front(archive)
+    if getattr(criterion, 'fast', False) and front:
+        # a fast criterion's front (its best included) re-scored by the full runs
+        designs = [d for d, _ in front]
+        front = pareto_front(list(zip(designs, mapper(criterion.confirm, designs))))
+        paper_value = mapper(criterion.confirm, [PAPER_DESIGN])[0]
+    best = min(front or archive, key=lambda p: (p[1], p[0].length))
     feasible = math.isfinite(best[1])
     message = ('' if feasible else f'no design of the {len(archive)} evaluated meets the '
                f'criterion {criterion.name}: every one is infeasible (inf) on some task')
     settings = {'budget': budget, 'seed': seed, 'chain_sets': [list(c) for c in chain_sets],
                 'caps_m': caps, 'popsize': popsize, 'generations': maxiter + 1}
-    return DesignResult(criterion.name, len(archive), archive, best, pareto_front(archive),
+    return DesignResult(criterion.name, len(archive), archive, best, front,
                         (PAPER_DESIGN, float(paper_value)), feasible, message,
                         time.perf_counter() - t0, settings)
