@@ -5,7 +5,8 @@ A trajectory is a sequence of straight segments between vertices, one per polygo
 segment has its own constant orientation phi and duration and follows a rest-to-rest time law
 ``s(tau)``, by default the quintic (minimum-jerk) ``s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5``:
 position, velocity and acceleration are continuous, and the end-effector is at rest at every
-vertex (x' = x'' = 0), where the discrete strategies reconfigure the mechanism. The cubic law
+vertex (x' = 0, with the quintic also x'' = 0), where the discrete strategies reconfigure the
+mechanism. The cubic law
 ``3 tau^2 - 2 tau^3`` and the trapezoidal velocity profile (a third of the time each to
 accelerate, cruise and brake) are there to compare time laws at equal motion time
 (:data:`TIME_LAWS`). The total motion time excludes any reconfiguration (1.5 s in the paper).
@@ -205,7 +206,8 @@ class Trajectory:
         return {'vertices': self.vertices[:-1].tolist() if self.closed else
                 self.vertices.tolist(),
                 'closed': self.closed, 'phi': self.phi.tolist(),
-                'duration': self.duration, 'description': self.description}
+                'duration': self.duration, 'description': self.description,
+                'time_law': self.time_law}
 
     @property
     def closed(self) -> bool:
@@ -310,7 +312,7 @@ def _self_intersects(v) -> bool:
     return False
 
 
-_TRAJ_KEYS = {'vertices', 'phi', 'duration', 'closed', 'description', 'time_quantum'}
+_TRAJ_KEYS = {'vertices', 'phi', 'duration', 'closed', 'description', 'time_quantum', 'time_law'}
 
 
 def load_trajectories(path, phi: Optional[float] = None, duration: Optional[float] = None,
@@ -320,8 +322,9 @@ def load_trajectories(path, phi: Optional[float] = None, duration: Optional[floa
 
     Each entry has ``vertices`` (list of [x, y] in m), optionally ``phi`` (rad, one value or one
     per segment; default 0), ``duration`` (s; default 1.5), ``closed`` (default true),
-    ``time_quantum`` (s) and ``description``. ``phi`` and ``duration`` given here override the
-    file (the study runs every trajectory at several orientations).
+    ``time_quantum`` (s), ``time_law`` (a key of :data:`TIME_LAWS`, default ``quintic``) and
+    ``description``. ``phi`` and ``duration`` given here override the file (the study runs
+    every trajectory at several orientations).
     """
     from .config import check_keys, read_yaml
     data = read_yaml(path)
@@ -342,7 +345,8 @@ def load_trajectories(path, phi: Optional[float] = None, duration: Optional[floa
                 entry.get('duration', 1.5) if duration is None else duration,
                 closed=closed, name=name,
                 time_quantum=entry.get('time_quantum', 0.01),
-                description=entry.get('description', ''))
+                description=entry.get('description', '')).with_time_law(
+                    entry.get('time_law', 'quintic'))
         except (ValueError, TypeError) as exc:
             raise ValueError(f'{path}: {exc}') from None
     if names is not None:

@@ -52,3 +52,18 @@ def test_a_trajectory_keeps_its_path_and_timing_under_another_law():
 def test_an_unknown_law_is_refused_by_name():
     with pytest.raises(ValueError, match="time_law must be one of .* got 'sine'"):
         polygon(TRIANGLE, 0.0, 1.5).with_time_law('sine')
+
+
+def test_the_time_law_round_trips_through_the_yaml_format(tmp_path):
+    import yaml
+    from rrr_redundancy.trajectories import load_trajectories
+    traj = polygon(TRIANGLE, 0.3, 1.5, name='tri').with_time_law('trapezoidal')
+    path = tmp_path / 'trajectories.yaml'
+    path.write_text(yaml.safe_dump({'trajectories': {'tri': traj.to_dict()}}))
+    back = load_trajectories(path)['tri']
+    assert back.time_law == 'trapezoidal'
+    np.testing.assert_allclose(back.at([0.2, 0.9]).pose, traj.at([0.2, 0.9]).pose, atol=1e-12)
+    path.write_text(yaml.safe_dump({'trajectories': {'tri': {**traj.to_dict(),
+                                                             'time_law': 'sine'}}}))
+    with pytest.raises(ValueError, match="time_law must be one of .* got 'sine'"):
+        load_trajectories(path)
