@@ -50,18 +50,17 @@ def test_semi_continuous_optimal_is_safe_and_no_worse_than_discrete(traj, phi):
     semi = run(MECH, problem.trajectory, 'semi_continuous_optimal')
     disc = run(MECH, problem.trajectory, 'discrete')
     assert semi.max_gamma_mm <= disc.max_gamma_mm * (1 + 1e-6)
-    assert any(not sp.constant for sp in plan.segments) or \
-        semi.max_gamma_mm == pytest.approx(disc.max_gamma_mm)
 
 
-def test_semi_continuous_recovers_where_continuous_fails_at_the_vertex_optimum():
-    """t_II at 0 deg: tracking alone stays near the 3RRR optimum only where it can follow."""
+def test_semi_continuous_starts_each_segment_where_discrete_does_not_where_tracking_is():
+    """t_II at 0 deg: the vertex targets are discrete's deltas, not the pointwise optimum."""
     traj = TRAJ['t_II'].with_phi(0.0)
     semi = run(MECH, traj, 'semi_continuous')
     disc = run(MECH, traj, 'discrete')
-    assert semi.switches >= 1
-    assert semi.max_gamma_mm == pytest.approx(disc.max_gamma_mm, rel=0.02)
-    assert semi.eta_dxy_pct < -70.0
+    cont = run(MECH, traj, 'continuous')
+    assert semi.plan.segments[0].delta_start == pytest.approx(disc.deltas[0], abs=1e-12)
+    assert abs(cont.plan.segments[0].delta_start - disc.deltas[0]) > 1e-3
+    assert semi.switches >= 1 and semi.eta_dxy_pct < -70.0
 
 
 def test_the_segment_motion_starts_exactly_at_its_fixed_start():

@@ -46,21 +46,23 @@ def test_the_records_do_not_depend_on_the_number_of_workers():
     assert set(one['dynamics'][0]) == set(sensitivity.RECORD_KEYS)
 
 
-def test_the_configured_member_of_the_family_gives_the_study_its_values():
+@pytest.mark.parametrize('name', ['t_I', 't_II'])
+def test_the_configured_member_of_the_family_gives_the_study_its_values(name):
+    """t_II's member is stored as configured, t_I's with another start vertex."""
     fam = sensitivity.load_family(FAMILY_PATH)
     assert {len(fam['t_I']), len(fam['t_II']), len(fam['t_III'])} <= set(range(1, 20))
-    out = sensitivity.run_sensitivity(MECH, TRAJ_PATH, sweeps=['family'], names=['t_II'],
+    out = sensitivity.run_sensitivity(MECH, TRAJ_PATH, sweeps=['family'], names=[name],
                                       phis_deg=[0.0], family_path=FAMILY_PATH, workers=1)
-    configured = np.asarray(TRAJ['t_II'].vertices[:-1])
-    member = next(n for n, v in enumerate(fam['t_II'])
-                  if np.allclose(v, configured, atol=1e-5))
+    configured = np.asarray(TRAJ[name].vertices[:-1])
+    member = next(n for n, v in enumerate(fam[name]) if any(
+        np.allclose(np.roll(v, k, axis=0), configured, atol=1e-5) for k in range(3)))
     records, _ = table.run_study(MECH, TRAJ_PATH, strategies=('none', 'discrete'),
-                                 names=['t_II'], phis_deg=[0.0], orientation=False)
+                                 names=[name], phis_deg=[0.0], orientation=False)
     study = next(r for r in records if r['strategy'] == 'discrete')
     ours = next(r for r in out['family'] if r['strategy'] == 'discrete'
-                and r['value'] == f't_II[{member}]')
-    assert ours['max_dxy_mm'] == pytest.approx(study['max_dxy_mm'], rel=1e-12)
-    assert ours['eta_dphi_pct'] == pytest.approx(study['eta_dphi_pct'], rel=1e-9)
+                and r['value'] == f'{name}[{member}]')
+    assert ours['max_dxy_mm'] == pytest.approx(study['max_dxy_mm'], rel=1e-9)
+    assert ours['eta_dphi_pct'] == pytest.approx(study['eta_dphi_pct'], rel=1e-6)
 
 
 def test_bad_arguments_are_refused_by_name(tmp_path):

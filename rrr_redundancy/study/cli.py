@@ -253,4 +253,10 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     commands = {'reconstruct': _cmd_reconstruct, 'readings': _cmd_readings,
                 'montecarlo': montecarlo.command, 'sensitivity': _cmd_sensitivity}
+    if args.command is not None and args.homogenization != 'paper':
+        parser.error(f'--homogenization {args.homogenization} applies to the Table II run '
+                     f'only, not to {args.command}')
+    if args.command == 'reconstruct' and args.mechanism:
+        parser.error("reconstruct fits the paper's Table I geometry (Mechanism.paper()); "
+                     '--mechanism does not apply')
     return commands.get(args.command, _cmd_run)(args)

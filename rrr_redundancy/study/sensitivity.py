@@ -44,7 +44,7 @@ import numpy as np
 from .paper import PAPER_STRATEGIES, PHIS_DEG, TRAJECTORIES
 from .readings import score_readings
 from ..actuator import DeltaActuator
-from ..config import read_yaml
+from ..config import config_file, read_yaml
 from ..mechanism import Mechanism
 from ..strategies import metrics, Problem, run_problem, StrategyError, StrategyOptions, Timeline
 from ..trajectories import load_trajectories, polygon, TIME_LAWS, Trajectory
@@ -243,15 +243,17 @@ def run_sensitivity(mech: Mechanism, trajectories_path, sweeps: Sequence[str] = 
     Run the sweeps; return ``{sweep: [record, ...]}`` in a fixed order.
 
     ``workers``: processes (default: all local cores; 1 runs in this process). The records
-    are the same whatever the number of workers.
+    are the same whatever the number of workers. ``family_path``: the families of the
+    ``family`` sweep (default ``config/trajectory_family.yaml``).
     """
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise ValueError(f'workers must be a positive integer, got {workers!r}')
     base = load_trajectories(trajectories_path, names=list(names))
-    family = load_family(family_path) if 'family' in sweeps else {}
+    family = load_family(family_path or config_file('trajectory_family.yaml')) \
+        if 'family' in sweeps else {}
     tasks = _tasks(sweeps, mech, base, trajectories_path, names, phis_deg, family)
-    workers = workers or os.cpu_count() or 1
+    workers = workers or len(os.sched_getaffinity(0))
     if workers == 1:
         results = [_task(*t) for t in tasks]
     else:

@@ -43,11 +43,18 @@ def _values(records):
     return out
 
 
+def _failed(r) -> bool:
+    """Whether a run was refused or ran into a singularity (infinite errors)."""
+    return bool(r.get('refused')) or not math.isfinite(r['max_dxy_mm'])
+
+
 def _eta_cell(r, what='dxy'):
     if r is None or r.get('refused'):
         return 'refused'
+    if _failed(r):
+        return 'singular'
     eta = r[f'eta_{what}_pct']
-    if eta is None:
+    if eta is None:             # the 3RRR is singular: the absolute error
         v = r['max_dxy_mm'] if what == 'dxy' else r['max_dphi_deg']
         return f'({fmt(v)})'
     return fmt(eta, 1, signed=True)
@@ -59,16 +66,19 @@ def joint_error_tables(records: List[dict], label: str) -> str:
     values = _values(records)
     cases = _cases(records)
     lines = [f'| {label} | eta > 0 (of dxy and dphi, strategies 1-5) | largest eta [%] | '
-             'mean eta dxy [%] | mean eta dphi [%] |', '|---:|---:|---:|---:|---:|']
+             'mean eta dxy [%] | mean eta dphi [%] | runs refused or singular (left out) |',
+             '|---:|---:|---:|---:|---:|---:|']
     for v in values:
-        etas = [(r['eta_dxy_pct'], r['eta_dphi_pct']) for r in records
-                if _key(r['value']) == v and r['strategy'] in PAPER_STRATEGIES
-                and not r.get('refused') and r['eta_dxy_pct'] is not None]
+        runs = [r for r in records if _key(r['value']) == v and r['strategy'] in
+                PAPER_STRATEGIES]
+        failed = sum(1 for r in runs if _failed(r))
+        etas = [(r['eta_dxy_pct'], r['eta_dphi_pct']) for r in runs
+                if not _failed(r) and r['eta_dxy_pct'] is not None]
         flat = [e for pair in etas for e in pair]
         pos = sum(1 for e in flat if e > 0.05)
         lines.append(f'| {v:g} | {pos} / {len(flat)} | {max(flat):+.1f} | '
                      f'{sum(p[0] for p in etas) / len(etas):+.1f} | '
-                     f'{sum(p[1] for p in etas) / len(etas):+.1f} |')
+                     f'{sum(p[1] for p in etas) / len(etas):+.1f} | {failed} |')
     head = ['trajectory', 'phi [deg]'] + [f'{v:g}' for v in values]
     lines += ['', f'`discrete`, eta dxy / dphi [%] per {label}:', '',
               '| ' + ' | '.join(head) + ' |', '|---|---:|' + '---:|' * len(values)]
