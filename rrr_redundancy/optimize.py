@@ -16,7 +16,8 @@ from typing import Callable, NamedTuple, Optional, Tuple
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-__all__ = ['DeltaOptimum', 'minimize_bracketed', 'optimal_delta', 'segment_cost']
+__all__ = ['DeltaOptimum', 'minimize_bracketed', 'optimal_delta', 'refined_argmin',
+           'segment_cost']
 
 
 class DeltaOptimum(NamedTuple):
@@ -121,3 +122,28 @@ def optimal_delta(mech, poses, bounds: Optional[Tuple[float, float]] = None, red
         return segment_cost(mech, poses, d, redundant, homogenization)
 
     return minimize_bracketed(many, one, lo, hi, scan, xatol)
+
+
+def refined_argmin(values, grid, step):
+    """
+    Return the minimizer of each row of ``values`` on an equally spaced grid, refined.
+
+    ``values`` (n, m) are costs on ``grid`` ((m,), or (n, m): one grid per row) with spacing
+    ``step`` (a number, or (n,)); inf or NaN where infeasible. Returns (n,): the grid point of
+    the smallest value, moved to the vertex of the parabola through it and its two neighbours
+    where that parabola opens upwards, by at most half a step (no move at the grid's ends).
+    """
+    values = np.asarray(values, dtype=float)
+    grid = np.broadcast_to(np.asarray(grid, dtype=float), values.shape)
+    rows = np.arange(len(values))
+    i = np.argmin(values, axis=1)
+    out = grid[rows, i].copy()
+    inner = np.nonzero((i > 0) & (i < values.shape[1] - 1))[0]
+    if inner.size:
+        ii = i[inner]
+        y0, y1, y2 = values[inner, ii - 1], values[inner, ii], values[inner, ii + 1]
+        with np.errstate(invalid='ignore', divide='ignore'):
+            den = y0 - 2.0 * y1 + y2
+            off = np.where(np.isfinite(den) & (den > 0.0), 0.5 * (y0 - y2) / den, 0.0)
+        out[inner] += np.clip(off, -0.5, 0.5) * np.broadcast_to(step, (len(values),))[inner]
+    return out

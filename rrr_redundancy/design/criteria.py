@@ -38,6 +38,7 @@ import numpy as np
 from .space import (check_reach, CLEARANCE, Design, inside_polygon, PAPER_DESIGN,
                     rail_clearance)
 from ..mechanism import Mechanism
+from ..optimize import refined_argmin
 from ..strategies import Problem, run_problem, StrategyError, StrategyOptions
 from ..trajectories import Trajectory
 
@@ -190,16 +191,8 @@ def single_max_gamma(problems: Sequence[Problem], refine: Sequence[int] = (11, 1
             step = grid[:, 1] - grid[:, 0]
             grid = span(np.maximum(best - step, lo), np.minimum(best + step, hi), n)
     value = g[rows, i]
-    inner = (i > 0) & (i < grid.shape[1] - 1)
-    if np.any(inner):
-        y0 = g[rows, np.maximum(i - 1, 0)]
-        y2 = g[rows, np.minimum(i + 1, grid.shape[1] - 1)]
-        den = y0 - 2.0 * value + y2
-        with np.errstate(invalid='ignore'):
-            off = np.where(inner & np.isfinite(den) & (den > 0), 0.5 * (y0 - y2) / den, 0.0)
-        h = grid[:, 1] - grid[:, 0]
-        trial = np.clip(best + np.clip(off, -0.5, 0.5) * h, lo, hi)
-        value = np.minimum(value, cost(trial[:, None])[:, 0])
+    trial = np.clip(refined_argmin(g, grid, grid[:, 1] - grid[:, 0]), lo, hi)
+    value = np.minimum(value, cost(trial[:, None])[:, 0])
     return float(np.max(value)) * 1e3 if np.all(np.isfinite(value)) else math.inf
 
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from .options import StrategyError
 from .plan import SegmentPlan
+from ..optimize import refined_argmin
 
 
 class _Lattice:
@@ -73,18 +74,7 @@ class _Lattice:
 
     def pointwise_optimum(self):
         """Return the pointwise optimal delta (n_t,): grid argmin with parabolic refinement."""
-        g = self.gamma
-        i = np.argmin(g, axis=1)
-        out = self.delta[i].copy()
-        rows = np.nonzero((i > 0) & (i < len(self.delta) - 1))[0]
-        if rows.size:
-            ii = i[rows]
-            y0, y1, y2 = g[rows, ii - 1], g[rows, ii], g[rows, ii + 1]
-            with np.errstate(invalid='ignore', divide='ignore'):
-                den = y0 - 2 * y1 + y2
-                off = np.where(np.isfinite(den) & (den > 0), 0.5 * (y0 - y2) / den, 0.0)
-            out[rows] += np.clip(off, -0.5, 0.5) * self.h
-        return out
+        return refined_argmin(self.gamma, self.delta, self.h)
 
     def solve(self, start_delta: Optional[float] = None, start_range=None):
         """

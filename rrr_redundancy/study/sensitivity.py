@@ -46,6 +46,7 @@ from .readings import score_readings
 from ..actuator import DeltaActuator
 from ..config import config_file, read_yaml
 from ..mechanism import Mechanism
+from ..optimize import refined_argmin
 from ..strategies import metrics, Problem, run_problem, StrategyError, StrategyOptions, Timeline
 from ..trajectories import load_trajectories, polygon, TIME_LAWS, Trajectory
 
@@ -126,16 +127,7 @@ def pointwise_optimum_run(problem: Problem, step: float = 1e-3) -> dict:
     best = np.empty(len(samples.t))
     for a in range(0, len(best), 64):
         g = problem.feasible_gamma(samples.pose[a:a + 64, None, :], grid[None, :])
-        i = np.argmin(g, axis=1)
-        d = grid[i].copy()
-        inner = (i > 0) & (i < len(grid) - 1)
-        rows = np.nonzero(inner)[0]
-        y0, y1, y2 = (g[rows, i[rows] + k] for k in (-1, 0, 1))
-        with np.errstate(invalid='ignore', divide='ignore'):
-            den = y0 - 2.0 * y1 + y2
-            off = np.where(np.isfinite(den) & (den > 0.0), 0.5 * (y0 - y2) / den, 0.0)
-        d[rows] += np.clip(off, -0.5, 0.5) * step
-        best[a:a + 64] = d
+        best[a:a + 64] = refined_argmin(g, grid, step)
     ind = problem.mech.indices(samples.pose, best, homogenization=o.homogenization)
     n = len(best)
     tl = Timeline(samples.t, samples.t, samples.pose, best, np.gradient(best, samples.t),
