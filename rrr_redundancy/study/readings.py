@@ -22,6 +22,7 @@ from typing import Iterable, List, Optional, Sequence, Tuple
 import numpy as np
 
 from .paper import PAPER_STRATEGIES, PAPER_TABLE, PHIS_DEG, TRAJECTORIES
+from .table import finite_or_none
 from ..strategies import Problem, run_problem, StrategyError, StrategyOptions
 from ..trajectories import load_trajectories
 
@@ -36,18 +37,13 @@ _COL2 = PAPER_STRATEGIES.index('discrete')
 _COL3 = PAPER_STRATEGIES.index('discrete_on_demand')
 
 
-def _finite(v) -> Optional[float]:
-    """Return ``v`` as a float, None if it is None or not finite (JSON-able)."""
-    return None if v is None or not math.isfinite(v) else float(v)
-
-
 def _cells(res, baseline_singular):
     """Return the (dxy, dphi) cells of a run as Table II prints them (eta %, or mm / deg)."""
     if res is None or res.singular:
         return (None, None)
     if baseline_singular:
-        return (_finite(res.max_dxy_mm), _finite(res.max_dphi_deg))
-    return (_finite(res.eta_dxy_pct), _finite(res.eta_dphi_pct))
+        return (finite_or_none(res.max_dxy_mm), finite_or_none(res.max_dphi_deg))
+    return (finite_or_none(res.eta_dxy_pct), finite_or_none(res.eta_dphi_pct))
 
 
 def _cell_difference(a, b, absolute):
@@ -186,9 +182,9 @@ def _score(reading, cases, same_tol, options):
     return {
         'on_demand_trigger': reading[0], 'on_demand_target': reading[1],
         'det_min': options.det_min, 'gamma_max': options.gamma_max, 'same_tol': same_tol,
-        'mean_abs_diff_col3': _finite(np.mean(d3)) if d3 else None,
-        'max_abs_diff_col3': _finite(np.max(d3)) if d3 else None,
-        'mean_abs_diff_col2': _finite(np.mean(d2)) if d2 else None,
+        'mean_abs_diff_col3': finite_or_none(np.mean(d3)) if d3 else None,
+        'max_abs_diff_col3': finite_or_none(np.max(d3)) if d3 else None,
+        'mean_abs_diff_col2': finite_or_none(np.mean(d2)) if d2 else None,
         'pattern_matches': matches, 'cases_compared': len(out_cases),
         'switches': switches, 'missing': missing, 'cases': out_cases,
     }

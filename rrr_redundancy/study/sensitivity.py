@@ -43,6 +43,7 @@ import numpy as np
 
 from .paper import PAPER_STRATEGIES, PHIS_DEG, TRAJECTORIES
 from .readings import score_readings
+from .table import finite_or_none
 from ..actuator import DeltaActuator
 from ..config import config_file, read_yaml
 from ..mechanism import Mechanism
@@ -50,7 +51,8 @@ from ..optimize import refined_argmin
 from ..strategies import metrics, Problem, run_problem, StrategyError, StrategyOptions, Timeline
 from ..trajectories import load_trajectories, polygon, TIME_LAWS, Trajectory
 
-__all__ = ['RECORD_KEYS', 'SWEEPS', 'load_family', 'pointwise_optimum_run', 'run_sensitivity']
+__all__ = ['RECORD_KEYS', 'SWEEPS', 'load_family', 'pointwise_optimum_run', 'record_cases',
+           'record_index', 'run_sensitivity', 'value_key']
 
 SWEEPS = ('prismatic_error', 'encoder_error', 'thresholds', 'dynamics', 'time_law', 'family')
 #: the keys of every record
@@ -79,13 +81,30 @@ def _record(sweep, parameter, value, name, phi, strategy, res=None, refused=None
     return rec
 
 
-def _finite(v):
-    return None if v is None or not math.isfinite(v) else float(v)
+def record_cases(records) -> List[tuple]:
+    """Return the (trajectory, phi_deg) cases of records, in their order."""
+    out: List[tuple] = []
+    for r in records:
+        if (r['trajectory'], r['phi_deg']) not in out:
+            out.append((r['trajectory'], r['phi_deg']))
+    return out
+
+
+def record_index(records) -> Dict[tuple, dict]:
+    """Return records by (trajectory, phi_deg, strategy, value); a list value as a tuple."""
+    return {(r['trajectory'], r['phi_deg'], r['strategy'], value_key(r['value'])): r
+            for r in records}
+
+
+def value_key(v):
+    """Return a record's swept value as a dict key (a list, e.g. two thresholds, as a tuple)."""
+    return tuple(v) if isinstance(v, list) else v
 
 
 def _result(r) -> dict:
     return {'max_dxy_mm': r.max_dxy_mm, 'max_dphi_deg': r.max_dphi_deg,
-            'eta_dxy_pct': _finite(r.eta_dxy_pct), 'eta_dphi_pct': _finite(r.eta_dphi_pct),
+            'eta_dxy_pct': finite_or_none(r.eta_dxy_pct),
+            'eta_dphi_pct': finite_or_none(r.eta_dphi_pct),
             'max_gamma_mm': r.max_gamma_mm, 'switches': r.switches}
 
 

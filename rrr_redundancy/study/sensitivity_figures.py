@@ -15,17 +15,9 @@ import numpy as np
 from .figures import _pyplot, COLORS
 from .paper import PAPER_STRATEGIES, PAPER_TABLE
 from .readings import best_reading
-from .sensitivity import DET_MINS, DYNAMICS, GAMMA_MAXS_MM
+from .sensitivity import DET_MINS, DYNAMICS, GAMMA_MAXS_MM, record_cases, record_index
 
 __all__ = ['sensitivity_figures']
-
-
-def _cases(records):
-    out = []
-    for r in records:
-        if (r['trajectory'], r['phi_deg']) not in out:
-            out.append((r['trajectory'], r['phi_deg']))
-    return out
 
 
 def _label(case):
@@ -39,7 +31,7 @@ def _joint_errors(results, path):
     for c, sweep in enumerate(sweeps):
         recs = [r for r in results[sweep] if r['strategy'] == 'discrete'
                 and r['eta_dxy_pct'] is not None]
-        for case in _cases(recs):
+        for case in record_cases(recs):
             rows = [r for r in recs if (r['trajectory'], r['phi_deg']) == case]
             x = [r['value'] for r in rows]
             for k, what in enumerate(('dxy', 'dphi')):
@@ -105,8 +97,8 @@ def _bars(ax, cases, series, ylabel):
 
 def _dynamics(records, path):
     plt = _pyplot()
-    cases = _cases(records)
-    idx = {(r['trajectory'], r['phi_deg'], r['strategy'], r['value']): r for r in records}
+    cases = record_cases(records)
+    idx = record_index(records)
     shades = ('0.75', '0.5', '0.25')
     series = []
     for s in ('continuous', 'continuous_optimal'):
@@ -127,8 +119,8 @@ def _dynamics(records, path):
 
 def _time_law(records, path):
     plt = _pyplot()
-    cases = _cases(records)
-    idx = {(r['trajectory'], r['phi_deg'], r['strategy'], r['value']): r for r in records}
+    cases = record_cases(records)
+    idx = record_index(records)
     laws = []
     for r in records:
         if r['value'] not in laws:
@@ -145,7 +137,7 @@ def _time_law(records, path):
 
 def _family(records, path):
     plt = _pyplot()
-    cases = _cases(records)
+    cases = record_cases(records)
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
     for ax, (k, what) in zip(axes, enumerate(('dxy', 'dphi'))):
         for n, s in enumerate(PAPER_STRATEGIES):

@@ -11,35 +11,17 @@ from typing import Dict, List
 
 from .paper import PAPER_STRATEGIES, PAPER_TABLE
 from .readings import best_reading
-from .sensitivity import DYNAMICS, GAMMA_MAXS_MM
+from .sensitivity import DYNAMICS, GAMMA_MAXS_MM, record_cases, record_index, value_key
 from .table import fmt
 
 __all__ = ['markdown']
 
 
-def _cases(records):
-    seen = []
-    for r in records:
-        key = (r['trajectory'], r['phi_deg'])
-        if key not in seen:
-            seen.append(key)
-    return seen
-
-
-def _index(records):
-    return {(r['trajectory'], r['phi_deg'], r['strategy'], _key(r['value'])): r
-            for r in records}
-
-
-def _key(v):
-    return tuple(v) if isinstance(v, list) else v
-
-
 def _values(records):
     out = []
     for r in records:
-        if _key(r['value']) not in out:
-            out.append(_key(r['value']))
+        if value_key(r['value']) not in out:
+            out.append(value_key(r['value']))
     return out
 
 
@@ -62,14 +44,14 @@ def _eta_cell(r, what='dxy'):
 
 def joint_error_tables(records: List[dict], label: str) -> str:
     """Summary per factor, then ``discrete`` per case (eta dxy / dphi)."""
-    idx = _index(records)
+    idx = record_index(records)
     values = _values(records)
-    cases = _cases(records)
+    cases = record_cases(records)
     lines = [f'| {label} | eta > 0 (of dxy and dphi, strategies 1-5) | largest eta [%] | '
              'mean eta dxy [%] | mean eta dphi [%] | runs refused or singular (left out) |',
              '|---:|---:|---:|---:|---:|---:|']
     for v in values:
-        runs = [r for r in records if _key(r['value']) == v and r['strategy'] in
+        runs = [r for r in records if value_key(r['value']) == v and r['strategy'] in
                 PAPER_STRATEGIES]
         failed = sum(1 for r in runs if _failed(r))
         etas = [(r['eta_dxy_pct'], r['eta_dphi_pct']) for r in runs
@@ -111,7 +93,7 @@ def thresholds_table(records: List[dict]) -> str:
 
 def dynamics_table(records: List[dict]) -> str:
     """Largest gamma and eta dxy per case for each v/a factor, and unlimited."""
-    idx = _index(records)
+    idx = record_index(records)
     cols = [(s, f) for s in ('continuous', 'continuous_optimal') for f, _ in DYNAMICS]
     head = ['trajectory', 'phi [deg]'] + [f'{s} {f:g}x' for s, f in cols] + ['unlimited']
     out = []
@@ -119,7 +101,7 @@ def dynamics_table(records: List[dict]) -> str:
                         ('dphi', 'eta dphi [%]')):
         out += ['', f'{label}:', '', '| ' + ' | '.join(head) + ' |',
                 '|---|---:|' + '---:|' * (len(cols) + 1)]
-        for name, phi in _cases(records):
+        for name, phi in record_cases(records):
             cells = [idx.get((name, phi, s, f)) for s, f in cols]
             cells.append(idx.get((name, phi, 'pointwise_optimum', 'unlimited')))
             if what == 'gamma':
@@ -133,7 +115,7 @@ def dynamics_table(records: List[dict]) -> str:
 
 def time_law_table(records: List[dict]) -> str:
     """Largest gamma per case, strategy and time law."""
-    idx = _index(records)
+    idx = record_index(records)
     laws = _values(records)
     strategies = []
     for r in records:
@@ -141,7 +123,7 @@ def time_law_table(records: List[dict]) -> str:
             strategies.append(r['strategy'])
     head = ['trajectory', 'phi [deg]'] + [f'{s} {law}' for s in strategies for law in laws]
     lines = ['| ' + ' | '.join(head) + ' |', '|---|---:|' + '---:|' * (len(head) - 2)]
-    for name, phi in _cases(records):
+    for name, phi in record_cases(records):
         cells = []
         for s in strategies:
             for law in laws:
@@ -157,10 +139,10 @@ def family_table(records: List[dict]) -> str:
     head = ['trajectory', 'phi [deg]', 'value', 'members', '3RRR paper', '3RRR min..max'] + [
         f'{n + 1} paper / min..max' for n in range(len(PAPER_STRATEGIES))]
     lines = ['| ' + ' | '.join(head) + ' |', '|---|---:|---|---:|' + '---:|' * (len(head) - 4)]
-    for name, phi in _cases(records):
+    for name, phi in record_cases(records):
         paper = PAPER_TABLE.get((name, phi))
         recs = [r for r in records if (r['trajectory'], r['phi_deg']) == (name, phi)]
-        members = len({_key(r['value']) for r in recs})
+        members = len({value_key(r['value']) for r in recs})
         for k, what in enumerate(('dxy', 'dphi')):
             key = 'max_dxy_mm' if what == 'dxy' else 'max_dphi_deg'
             base = [r[key] for r in recs if r['strategy'] == 'none']

@@ -23,7 +23,8 @@ from ..mechanism import Mechanism
 from ..strategies import Problem, run_problem, StrategyError, StrategyOptions
 from ..trajectories import load_trajectories
 
-__all__ = ['JSON_KEYS', 'STUDY_STRATEGIES', 'eta_differences', 'json_ready', 'markdown_table',
+__all__ = ['JSON_KEYS', 'STUDY_STRATEGIES', 'eta_differences', 'finite_or_none', 'json_ready',
+           'markdown_table',
            'paper_comparison_table', 'run_study', 'write_outputs']
 
 #: the columns of the study: the 3RRR baseline, the paper's five, the optimal variants
@@ -231,6 +232,11 @@ def gamma_table(records, strategies=STUDY_STRATEGIES) -> str:
                              fmt(r.get('max_gamma_mm'), 3))
             lines.append('| ' + ' | '.join(cells) + ' |')
     return '\n'.join(lines)
+
+
+def finite_or_none(v):
+    """Return ``v`` as a float, None if it is None or not finite (a JSON-able cell)."""
+    return None if v is None or not math.isfinite(v) else float(v)
 
 
 def json_ready(v):
