@@ -14,6 +14,7 @@ dependency goes that one way only.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple, Optional
 
@@ -62,10 +63,22 @@ class _Lattice:
         n_t = int(self.k_vertex[-1]) + 1
         self.t = self.t0 + dt * np.arange(n_t)
         self.pose = traj.at(self.t).pose
-        self.gamma = np.empty((n_t, len(self.delta)))
+        self._problem = problem
+
+    @functools.cached_property
+    def gamma(self) -> np.ndarray:
+        """
+        Return the table of the criterion on the lattice (m), (n_t, n_delta); inf: infeasible.
+
+        Computed once, and not before it is needed: ``semi_continuous_optimal`` uses the time grid
+        only and tabulates gamma per segment on its own shifted grid (:meth:`solve_segment`).
+        """
+        n_t = len(self.t)
+        out = np.empty((n_t, len(self.delta)))
         for k0 in range(0, n_t, 16):
             sl = slice(k0, min(k0 + 16, n_t))
-            self.gamma[sl] = problem.feasible_gamma(self.pose[sl, None, :], self.delta[None, :])
+            out[sl] = self._problem.feasible_gamma(self.pose[sl, None, :], self.delta[None, :])
+        return out
 
     def best_within(self, k: int, lo: float, hi: float) -> float:
         """Return the lattice delta in [lo, hi] with the smallest gamma at step ``k``."""
