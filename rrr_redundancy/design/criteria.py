@@ -39,7 +39,7 @@ from .space import (check_reach, CLEARANCE, Design, inside_polygon, PAPER_DESIGN
                     rail_clearance)
 from ..mechanism import Mechanism
 from ..optimize import refined_argmin
-from ..strategies import Problem, run_problem, StrategyError, StrategyOptions
+from ..strategies import get_strategy, Problem, run_problem, StrategyError, StrategyOptions
 from ..trajectories import Trajectory
 
 __all__ = ['CoverageCriterion', 'TaskCriterion', 'default_region', 'single_max_gamma',
@@ -73,8 +73,7 @@ class TaskCriterion:
         for t in self.tasks:
             b = run_problem(Problem(paper, t, options=self.options), 'none')
             self._baselines.append((b.max_dxy_mm, b.max_dphi_deg))
-        run_problem(Problem(paper, self.tasks[0], options=self.options), strategy,
-                    self._baselines[0])          # an unknown strategy fails here, not later
+        get_strategy(strategy)                  # an unknown strategy fails here, not later
 
     def check(self, design: Design) -> None:
         """Raise ValueError if ``design`` cannot be scored by this criterion at all."""
