@@ -52,7 +52,7 @@ from ..strategies import metrics, Problem, run_problem, StrategyError, StrategyO
 from ..trajectories import load_trajectories, polygon, TIME_LAWS, Trajectory
 
 __all__ = ['RECORD_KEYS', 'SWEEPS', 'load_family', 'pointwise_optimum_run', 'record_cases',
-           'record_index', 'run_sensitivity', 'value_key']
+           'record_index', 'record_values', 'run_sensitivity', 'value_key']
 
 SWEEPS = ('prismatic_error', 'encoder_error', 'thresholds', 'dynamics', 'time_law', 'family')
 #: the keys of every record
@@ -94,6 +94,15 @@ def record_index(records) -> Dict[tuple, dict]:
     """Return records by (trajectory, phi_deg, strategy, value); a list value as a tuple."""
     return {(r['trajectory'], r['phi_deg'], r['strategy'], value_key(r['value'])): r
             for r in records}
+
+
+def record_values(records) -> list:
+    """Return the distinct swept values of records (as :func:`value_key`), in their order."""
+    out: list = []
+    for r in records:
+        if value_key(r['value']) not in out:
+            out.append(value_key(r['value']))
+    return out
 
 
 def value_key(v):

@@ -15,9 +15,17 @@ import numpy as np
 from .figures import _pyplot, COLORS
 from .paper import PAPER_STRATEGIES, PAPER_TABLE
 from .readings import best_reading
-from .sensitivity import DET_MINS, DYNAMICS, GAMMA_MAXS_MM, record_cases, record_index
+from .sensitivity import (DET_MINS, DYNAMICS, GAMMA_MAXS_MM, record_cases, record_index,
+                          record_values)
 
 __all__ = ['sensitivity_figures']
+
+
+def _save(plt, fig, path):
+    """Lay out, write (110 dpi) and close a figure."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def _label(case):
@@ -47,9 +55,7 @@ def _joint_errors(results, path):
             ax.tick_params(labelsize=7)
         axes[0, c].set_title(sweep.replace('_', ' '), fontsize=9)
     axes[0, 0].legend(fontsize=6, ncol=3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(plt, fig, path)
 
 
 def _thresholds(records, path):
@@ -79,9 +85,7 @@ def _thresholds(records, path):
     ax.set_title('discrete_on_demand: mean abs eta difference to column 3 [points] of the '
                  'segment/segment reading;\nbest reading (trigger/target initials)', fontsize=8)
     fig.colorbar(im, ax=ax)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(plt, fig, path)
 
 
 def _bars(ax, cases, series, ylabel):
@@ -112,27 +116,20 @@ def _dynamics(records, path):
     _bars(ax, cases, series, 'largest gamma [mm]')
     ax.set_title('v/a limits of the delta actuator at 1, 3, 10 times 3 m/s, 15 m/s^2, and '
                  'unlimited (t_III -40: continuous leaves the workspace)', fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(plt, fig, path)
 
 
 def _time_law(records, path):
     plt = _pyplot()
     cases = record_cases(records)
     idx = record_index(records)
-    laws = []
-    for r in records:
-        if r['value'] not in laws:
-            laws.append(r['value'])
+    laws = record_values(records)
     fig, axes = plt.subplots(2, 1, figsize=(10, 5.6))
     for ax, s in zip(axes, ('continuous', 'continuous_optimal')):
         series = [(law, [idx.get((*c, s, law), {}).get('max_gamma_mm') for c in cases], color)
                   for law, color in zip(laws, ('tab:blue', 'tab:orange', 'tab:green'))]
         _bars(ax, cases, series, f'{s}: largest gamma [mm]')
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(plt, fig, path)
 
 
 def _family(records, path):
@@ -159,9 +156,7 @@ def _family(records, path):
         ax.set_title(f'{what}: range over the fitted family (bars), paper (black ticks)',
                      fontsize=8)
     axes[0].legend(fontsize=6)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(plt, fig, path)
 
 
 def sensitivity_figures(results: Dict[str, List[dict]], out) -> List[pathlib.Path]:

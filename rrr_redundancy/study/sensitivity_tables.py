@@ -11,18 +11,11 @@ from typing import Dict, List
 
 from .paper import PAPER_STRATEGIES, PAPER_TABLE
 from .readings import best_reading
-from .sensitivity import DYNAMICS, GAMMA_MAXS_MM, record_cases, record_index, value_key
+from .sensitivity import (DYNAMICS, GAMMA_MAXS_MM, record_cases, record_index, record_values,
+                          value_key)
 from .table import fmt
 
 __all__ = ['markdown']
-
-
-def _values(records):
-    out = []
-    for r in records:
-        if value_key(r['value']) not in out:
-            out.append(value_key(r['value']))
-    return out
 
 
 def _failed(r) -> bool:
@@ -45,7 +38,7 @@ def _eta_cell(r, what='dxy'):
 def joint_error_tables(records: List[dict], label: str) -> str:
     """Summary per factor, then ``discrete`` per case (eta dxy / dphi)."""
     idx = record_index(records)
-    values = _values(records)
+    values = record_values(records)
     cases = record_cases(records)
     lines = [f'| {label} | eta > 0 (of dxy and dphi, strategies 1-5) | largest eta [%] | '
              'mean eta dxy [%] | mean eta dphi [%] | runs refused or singular (left out) |',
@@ -116,7 +109,7 @@ def dynamics_table(records: List[dict]) -> str:
 def time_law_table(records: List[dict]) -> str:
     """Largest gamma per case, strategy and time law."""
     idx = record_index(records)
-    laws = _values(records)
+    laws = record_values(records)
     strategies = []
     for r in records:
         if r['strategy'] not in strategies:
