@@ -297,6 +297,16 @@ class Mechanism:
         """Elbow positions M_i for actuator positions: shape (..., 3, 2) (m)."""
         return forward.elbows(self._geo, self.prismatic, theta, delta)
 
+    def closure(self, pose, elbows):
+        """
+        Loop-closure residuals f (..., 3) (m^2) and A = df/dx (..., 3, 3) at fixed elbows.
+
+        ``pose`` (..., 3) (x m, y m, phi rad), ``elbows`` (..., 3, 2) (m): no inverse
+        kinematics, so it also measures how far a pose is from closing the loops.
+        """
+        return forward.residual(self._geo, np.asarray(pose, dtype=float),
+                                np.asarray(elbows, dtype=float))
+
     def forward_kinematics(self, theta, delta=None, guess=None, tol=1e-12, max_iter=30):
         """
         Platform pose(s) for actuator positions.

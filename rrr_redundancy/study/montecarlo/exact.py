@@ -115,16 +115,9 @@ def _delta_arg(d):
 
 def _det_from_elbows(mech, pose, elbows):
     """Signed det A (...) of poses (..., 3) against elbows (..., 3, 2) (no inverse kinematics)."""
-    c, s = np.cos(pose[..., 2]), np.sin(pose[..., 2])
-    rows = []
-    for i in range(3):
-        px, py = mech.platform_points[i]
-        sx = c * px - s * py
-        sy = s * px + c * py
-        ex = pose[..., 0] + sx - elbows[..., i, 0]
-        ey = pose[..., 1] + sy - elbows[..., i, 1]
-        rows.append((2.0 * ex, 2.0 * ey, 2.0 * (sx * ey - sy * ex)))
-    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = rows
+    a = mech.closure(pose, elbows)[1]
+    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = (
+        (a[..., i, 0], a[..., i, 1], a[..., i, 2]) for i in range(3))
     return a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0)
 
 
