@@ -173,7 +173,8 @@ class Session:
     def wait_ready(self, timeout=30.0):
         """Wait until the planner and the manager are up and every stream is received."""
         want = {'setpoint', 'ticks'} | ({'measured', 'joints'} if self.mon.record_measured
-                                        else set())
+                                        else set()) | \
+            ({'commands'} if self.mon.record_commands else set())
         self.spin_until(lambda: self.mon.planner_state is not None and
                         self.mon.manager_state is not None and
                         not self.mon.manager_state.startswith('waiting_for') and
