@@ -1,0 +1,80 @@
+"""The CDR codec of JointTrajectory against rclpy's own serializer (rmw_fastrtps)."""
+
+import itertools
+
+import numpy as np
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from rrr_redundancy.runtime.cdr import decode_joint_trajectory, encode_joint_trajectory
+from rrr_redundancy.runtime.messages import joint_trajectory
+from trajectory_msgs.msg import JointTrajectory
+
+STAMP = 1_797_320_000_123_456_789
+
+
+def _case(n, m, frame, with_vel, with_acc, seed=0):
+    rng = np.random.default_rng(seed)
+    names = [f'joint_{i}' * (i + 1) for i in range(m)]     # names of every length mod 4
+    t = STAMP + np.arange(n, dtype=np.int64) * 1_000_000 + rng.integers(0, 999, n)
+    pos = rng.normal(size=(n, m))
+    vel = rng.normal(size=(n, m)) if with_vel else None
+    acc = rng.normal(size=(n, m)) if with_acc else None
+    return names, t, pos, vel, acc, frame
+
+
+LAYOUTS = list(itertools.product([0, 1, 2, 3, 200], [1, 3, 4], ['', 'base', 'odd_f'],
+                                 [False, True], [False, True]))
+
+
+@pytest.mark.parametrize('n, m, frame, with_vel, with_acc', LAYOUTS)
+def test_both_ways_against_rclpy(n, m, frame, with_vel, with_acc):
+    names, t, pos, vel, acc, frame = _case(n, m, frame, with_vel, with_acc)
+    msg = joint_trajectory(names, t, pos, vel, acc, frame)
+    stamp = int(t[0]) if n else 0
+    rel = t - stamp
+    # ours, read by rclpy: the same message
+    ours = encode_joint_trajectory(stamp, frame, names, rel, pos, vel, acc)
+    assert deserialize_message(ours, JointTrajectory) == msg
+    # rclpy's, read by ours: the same arrays
+    traj, got_frame = decode_joint_trajectory(serialize_message(msg))
+    assert got_frame == frame and traj.joint_names == tuple(names)
+    assert traj.stamp_ns == stamp
+    assert np.array_equal(traj.time_from_start_ns, rel)
+    assert np.array_equal(traj.positions, pos.reshape(n, m))
+    for got, want in ((traj.velocities, vel), (traj.accelerations, acc)):
+        if want is None or n == 0:
+            assert got is None
+        else:
+            assert np.array_equal(got, want)
+
+
+def test_points_of_different_sizes_are_named():
+    msg = joint_trajectory(['a', 'b'], STAMP + np.arange(5) * 1_000_000, np.ones((5, 2)),
+                           np.ones((5, 2)))
+    msg.points[3].velocities = [1.0]
+    with pytest.raises(ValueError, match=r'points\[3\]\.velocities has 1 values, points\[0\] 2'):
+        decode_joint_trajectory(serialize_message(msg))
+
+
+@pytest.mark.parametrize('cut', [0, 3, 10, 40, -9, -1])
+def test_truncated_and_foreign_bytes_are_refused(cut):
+    names, t, pos, vel, acc, frame = _case(4, 4, 'base', True, True)
+    data = encode_joint_trajectory(int(t[0]), frame, names, t - t[0], pos, vel, acc)
+    with pytest.raises(ValueError):
+        decode_joint_trajectory(data[:cut])
+    with pytest.raises(ValueError, match='not little-endian CDR'):
+        decode_joint_trajectory(b'\x00\x00\x00\x00' + data[4:])
+
+
+def test_shapes_that_do_not_match_are_refused():
+    with pytest.raises(ValueError, match=r'velocities has shape \(3, 2\), expected \(3, 4\)'):
+        encode_joint_trajectory(0, '', 'abcd', [0, 1, 2], np.zeros((3, 4)), np.zeros((3, 2)))
+    with pytest.raises(ValueError, match='negative'):
+        encode_joint_trajectory(0, '', 'a', [-1, 1], np.zeros((2, 1)))
+
+
+def test_arrays_in_any_memory_layout():
+    q = np.asfortranarray(np.arange(12.0).reshape(3, 4))
+    data = encode_joint_trajectory(5, '', 'abcd', [0, 1, 2], q, q[:, ::-1], q.T.T)
+    traj, _ = decode_joint_trajectory(data)
+    assert np.array_equal(traj.positions, q) and np.array_equal(traj.velocities, q[:, ::-1])
