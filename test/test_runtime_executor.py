@@ -5,12 +5,14 @@ import pytest
 
 from rrr_redundancy.actuator import DeltaActuator
 from rrr_redundancy.mechanism import Mechanism
-from rrr_redundancy.runtime.executor import check_strategy, PlanExecutor
+from rrr_redundancy.runtime.executor import check_strategy, compute, PlanExecutor
 from rrr_redundancy.runtime.planner import PlannerCore
+from rrr_redundancy.runtime.timeline import Timeline
 from rrr_redundancy.strategies import get_strategy, Problem
 from rrr_redundancy.trajectories import polygon
 
-DT = 0.002
+MS = 1_000_000
+TICK = 10 * MS           # the nodes' timers
 
 
 @pytest.fixture(scope='module')
@@ -20,31 +22,116 @@ def setup():
     return mech, DeltaActuator.for_mechanism(mech), traj
 
 
-def simulate(mech, act, traj, strategy, change=None, lag=0):
-    """Run planner and executor tick by tick; the measured delta follows `lag` ticks late."""
-    core = PlannerCore(traj, DT)
-    ex = PlanExecutor(mech, act, strategy)
-    ex.set_trajectory(traj)
-    core.start()
-    out = []
-    hist = [ex.delta_cmd] * (lag + 1)
-    for i in range(20000):
-        tick = core.tick()
-        stamp = i * 2_000_000
-        cmd = ex.on_clock(stamp, tick.t_motion, tick.segment, tick.rate, tick.state)
-        out.append((stamp, tick.pose, tick.state, cmd.delta if cmd else None))
-        hist.append(ex.delta_cmd)
-        ex.on_measured(hist[-1 - lag], 0.0)
-        if change and tick.state == change[0]:
-            assert ex.request_strategy(change[1])[0]
-            change = None
-        if ex.want_grant is not None:
-            v = ex.want_grant
-            ok, msg = core.continue_() if ex.grant_kind() == 'continue' else core.pass_next()
-            ex.granted_ok(v) if ok else ex.grant_failed(v, msg)
-        if tick.state == 'done':
-            break
-    return out, ex
+class Pipeline:
+    """Planner and executor in simulated time; the measured delta lags the commanded one."""
+
+    def __init__(self, mech, act, traj, strategy, lag_ms=20, measured=None, ramp_time=0.2,
+                 plan_ticks=3, **kw):
+        self.core = PlannerCore(traj, ramp_time=ramp_time)
+        self.ex = PlanExecutor(mech, act, strategy, **kw)
+        self.act = act
+        self.infeasible = []               # (now, first sample) of chunks delta cannot follow
+        self.plan_ticks = plan_ticks       # the worker answers a plan request this late
+        self.asked = None                  # (request id, tick) of the request in work
+        self.ex.set_trajectory(traj)
+        self.poses = Timeline(4)           # x, y, phi, motion time
+        self.task = Timeline(4)            # x, y, phi, delta
+        self.states = []                   # (time, planner state)
+        self.lag = lag_ms * MS
+        self.measured = measured           # delta reading override
+        self.now = 0
+        self.ex.on_measured(0.0, 0.0, 0)
+        self.ex.plan_now(0)
+        self.ex.on_planner_state(self.core.state_at(0), 0)
+        self.publish()
+
+    def work(self):
+        """Answer the plan request ``plan_ticks`` ticks after it came (the worker thread)."""
+        req = self.ex.plan_request
+        if req is None:
+            return
+        if self.asked is None or self.asked[0] != req.request_id:
+            self.asked = (req.request_id, self.now)
+        if self.now - self.asked[1] >= self.plan_ticks * TICK:
+            self.ex.plan_done(compute(req), self.now)
+            self.republish()
+
+    def publish(self):
+        c = self.core.chunk(self.now)
+        self.poses.add(c.t_ns, np.column_stack([c.pose, c.tau]))
+        self._add(self.ex.on_chunk(c, self.now))
+
+    def republish(self):
+        self._add(self.ex.republish(self.now))
+
+    def _add(self, out):
+        """Take a published task chunk; record where delta, with what it replaces, jumps."""
+        if out is None:
+            return
+        t, d = self.task.window(int(out.t_ns[0]) - 2 * MS, int(out.t_ns[0]))
+        tt = np.concatenate([t[-2:], out.t_ns])
+        dd = np.concatenate([d[-2:, 3], out.delta])
+        if len(tt) > 2 and not self.act.within_limits(tt * 1e-9, dd, tol=1e-6):
+            self.infeasible.append((self.now, int(out.t_ns[0])))
+        self.task.add(out.t_ns, np.column_stack([out.pose, out.delta]))
+
+    def command(self, result):
+        self.publish()
+        return result
+
+    def step(self, n=1, during=None):
+        for _ in range(n):
+            self.now += TICK
+            st = self.core.state_at(self.now)
+            if not self.states or st != self.states[-1][1]:
+                self.states.append((self.now, st))
+                self.ex.on_planner_state(st, self.now)
+                self.republish()
+            if self.now % (100 * MS) == 0:
+                self.publish()
+            seen = self.task.at(self.now - self.lag)
+            d = seen[1][3] if seen is not None else 0.0
+            if self.measured is not None:
+                d = self.measured
+            self.ex.on_measured(d, 0.0, self.now)
+            self.ex.check_watchdogs(self.now)
+            self.work()
+            ex = self.ex
+            if ex.want_grant is not None:
+                v = ex.want_grant
+                kind = ex.grant_kind()
+                ok, msg = self.command(self.core.continue_(self.now) if kind == 'continue'
+                                       else self.core.pass_next(self.now))
+                ex.granted_ok(v) if ok else ex.grant_failed(v, msg)
+            if ex.want_hold:
+                self.command(self.core.hold(True, self.now))
+                ex.planner_held(self.core.state_at(self.now))
+            if ex.want_resume:
+                self.command(self.core.hold(False, self.now))
+                ex.resumed()
+            if during is not None:
+                during(self)
+            self.republish()
+            if st == 'done':
+                return True
+        return False
+
+    def run(self, limit_s=20.0, during=None):
+        self.command(self.core.start(self.now))
+        return self.step(int(limit_s * 1e9 / TICK), during)
+
+
+def _waits(p):
+    """Return {vertex: (times, task samples)} of the samples at rest at a vertex wait."""
+    tv = p.ex.trajectory.vertex_times
+    out = {}
+    for k, tk in enumerate(tv):
+        m = p.poses.values[:, 3] == tk
+        if np.count_nonzero(m) > 1:
+            t = p.poses.t_ns[m]
+            a, b = np.searchsorted(p.task.t_ns, [t[0], t[-1] + 1])
+            out[k] = (p.task.t_ns[a:b], p.task.values[a:b])
+    return out
 
 
 @pytest.mark.parametrize('strategy', ['none', 'single', 'discrete', 'discrete_on_demand',
@@ -52,34 +139,70 @@ def simulate(mech, act, traj, strategy, change=None, lag=0):
                                       'semi_continuous_optimal'])
 def test_every_strategy_runs_its_plan(setup, strategy):
     mech, act, traj = setup
-    out, ex = simulate(mech, act, traj, strategy, lag=3)
-    assert out[-1][2] == 'done' and ex.phase == 'done'
+    p = Pipeline(mech, act, traj, strategy)
+    assert p.run() and p.ex.phase == 'done'
+    assert p.infeasible == []                  # every chunk, joined with what it replaces
     plan = get_strategy(strategy).plan(Problem(mech, traj, act))
-    assert ex.switches_done == plan.switches
-    # every wait: pose exactly constant, delta commands within the limits
-    waits = {}
-    for stamp, pose, state, d in out:
-        if state.startswith('waiting'):
-            waits.setdefault(state, []).append((stamp, pose, d))
-    for state, rows in waits.items():
-        assert len({r[1] for r in rows}) == 1, state
-        ds = [(r[0], r[2]) for r in rows if r[2] is not None]
-        if len(ds) > 1:
-            t = np.array([d[0] for d in ds]) * 1e-9
-            assert act.within_limits(t, [d[1] for d in ds], tol=1e-6), state
-    # the whole commanded stream within the velocity limit
-    ds = [(o[0], o[3]) for o in out if o[3] is not None]
-    t = np.array([d[0] for d in ds]) * 1e-9
-    v = np.abs(np.diff([d[1] for d in ds]) / np.diff(t))
-    assert v.max() <= act.v_max * (1 + 1e-9)
+    assert p.ex.switches_done == plan.switches
+    # the samples in effect are on the 1 ms grid without a gap
+    assert np.all(np.diff(p.task.t_ns) == MS)
+    # every wait: pose exactly constant; delta moves only there (discrete) within its limits
+    for k, (t, v) in _waits(p).items():
+        assert np.all(v[:, :3] == v[0, :3]), k
+    t, d = p.task.t_ns * 1e-9, p.task.values[:, 3]
+    assert act.within_limits(t, d, tol=1e-6)
+    # delta follows the plan: at the end it is the plan's last value
+    assert d[-1] == pytest.approx(plan.segments[-1].knot_delta[-1], abs=1e-12)
+
+
+def test_a_vertex_is_granted_only_after_delta_settled(setup):
+    mech, act, traj = setup
+    p = Pipeline(mech, act, traj, 'discrete', lag_ms=150)
+    assert p.run()
+    plan = get_strategy('discrete').plan(Problem(mech, traj, act))
+    for k, (t, v) in _waits(p).items():
+        if k >= len(traj.segments):
+            continue
+        target = plan.segments[k].delta_start
+        # the wait lasts until the reading (150 ms late) has settled at the target
+        settled = t[np.nonzero(np.abs(v[:, 3] - target) <= 1e-4)[0][0]]
+        assert t[-1] >= settled + 150 * MS, k
 
 
 def test_strategy_change_takes_effect_at_the_next_vertex(setup):
     mech, act, traj = setup
-    out, ex = simulate(mech, act, traj, 'discrete', change=('running 0', 'none'))
-    assert ex.strategy == 'none' and ex.pending is None
-    assert any('pending until the next vertex' in line for line in ex.log)
-    assert any('strategy discrete -> none at vertex 1' in line for line in ex.log)
+    p = Pipeline(mech, act, traj, 'discrete')
+
+    def change(pl):
+        if pl.states[-1][1] == 'running 0' and pl.ex.strategy == 'discrete' and \
+                pl.ex.pending is None:
+            assert pl.ex.request_strategy('none')[0]
+    assert p.run(during=change)
+    assert p.ex.strategy == 'none' and p.ex.pending is None
+    assert any('pending until the next vertex' in line for line in p.ex.log)
+    assert any('strategy discrete -> none at vertex 1' in line for line in p.ex.log)
+
+
+def test_a_hold_before_a_vertex_postpones_its_reconfiguration(setup):
+    mech, act, traj = setup
+    p = Pipeline(mech, act, traj, 'discrete', ramp_time=0.05)   # stops before the vertex
+    held = []
+
+    def hold(pl):
+        st = pl.states[-1][1]
+        if st == 'running 0' and not held and pl.ex.phase == 'reconfiguring':
+            assert pl.command(pl.core.hold(True, pl.now))[0]
+            held.append(pl.now)
+        elif held and len(held) == 1 and pl.now > held[0] + 500 * MS:
+            assert pl.command(pl.core.hold(False, pl.now))[0]
+            held.append(pl.now)
+    assert p.run(during=hold) and len(held) == 2
+    assert any('reconfiguration postponed' in line for line in p.ex.log)
+    for k, (t, v) in _waits(p).items():
+        assert np.all(v[:, :3] == v[0, :3]), k
+    assert act.within_limits(p.task.t_ns * 1e-9, p.task.values[:, 3], tol=1e-6)
+    plan = get_strategy('discrete').plan(Problem(mech, traj, act))
+    assert p.ex.switches_done == plan.switches
 
 
 def test_unknown_and_offline_strategies_are_refused(setup):
@@ -94,91 +217,84 @@ def test_unknown_and_offline_strategies_are_refused(setup):
         PlanExecutor(mech, act, 'discrete_orientation')
 
 
-def test_settle_timeout_is_a_fault(setup):
+def test_settle_timeout_is_a_fault_and_holds_the_planner(setup):
     mech, act, traj = setup
-    core = PlannerCore(traj, DT)
-    ex = PlanExecutor(mech, act, 'discrete', settle_timeout=0.5)
-    ex.set_trajectory(traj)
-    core.start()
-    for i in range(1000):
-        tick = core.tick()
-        ex.on_clock(i * 2_000_000, tick.t_motion, tick.segment, tick.rate, tick.state)
-        ex.on_measured(0.3, 0.0)                     # delta never where commanded
-        assert ex.want_grant is None
-    assert ex.phase == 'fault' and 'did not settle' in ex.state
+    p = Pipeline(mech, act, traj, 'discrete', measured=0.3, settle_timeout=0.5)
+    assert not p.run(limit_s=2.0)
+    assert p.ex.phase == 'fault' and 'did not settle' in p.ex.state
+    assert p.core.held_at(p.now) or p.core.phase_at(p.now) == 'waiting_at_vertex'
 
 
 def test_a_fault_is_cleared_by_a_new_start(setup):
     mech, act, traj = setup
-    ex = PlanExecutor(mech, act, 'discrete', settle_timeout=0.1)
-    ex.set_trajectory(traj)
-    ex.on_measured(0.0, 0.0)               # the robot's delta (then it reads 0.4: no settling)
-    ex.on_clock(0, 0.0, 0, 0.0, 'waiting_at_vertex 0')
-    for i in range(1, 200):
-        ex.on_clock(i * 2_000_000, 0.0, 0, 0.0, 'waiting_at_vertex 0')
-        ex.on_measured(0.4, 0.0)
-    assert ex.phase == 'fault'
-    ex.on_clock(500_000_000, 0.0, 0, 0.0, 'idle')
-    ex.on_clock(502_000_000, 0.0, 0, 0.0, 'waiting_at_vertex 0')
-    assert ex.phase in ('reconfiguring', 'settling') and ex.fault is None
-    assert any('fault cleared' in line for line in ex.log)
+    p = Pipeline(mech, act, traj, 'discrete', measured=0.4, settle_timeout=0.1)
+    p.run(limit_s=1.0)
+    assert p.ex.phase == 'fault'
+    p.ex.on_planner_state('idle', p.now)
+    p.ex.on_planner_state('waiting_at_vertex 0', p.now)
+    assert p.ex.phase == 'planning' and p.ex.fault is None
+    p.ex.plan_now(p.now)
+    assert p.ex.phase in ('reconfiguring', 'settling') and p.ex.fault is None
+    assert any('fault cleared' in line for line in p.ex.log)
 
 
-@pytest.mark.parametrize('offset', [0, 10**15])
-def test_a_reconfiguration_starts_with_the_first_tick_after_the_planning(setup, offset):
-    # the planning blocks the manager for `lag`: the ticks queued meanwhile hold delta; the
-    # move starts at the first tick stamped `lag` after the one that started the planning,
-    # whatever the offset between the manager's clock and the planner's stamps
+def test_a_reconfiguration_starts_a_lead_after_the_plan_came(setup):
+    # the plan comes 40 ms after the start (the worker thread): meanwhile delta waits at
+    # rest, and the move starts a lead time after the plan came, so the trajectory that
+    # carries it reaches the actuators before it starts
     mech, act, traj = setup
-    now = [0]
-    ex = PlanExecutor(mech, act, 'discrete', clock=lambda: now[0])
+    clock = [0]
+    ex = PlanExecutor(mech, act, 'discrete', clock=lambda: clock[0], lead_ns=30 * MS)
     ex.set_trajectory(traj)
-    ex.on_measured(0.0, 0.0)
-    lag = 30_000_000
-    cmds = []
-    for i in range(100):
-        stamp = i * 2_000_000
-        now[0] = stamp + offset + lag                # read by the executor after planning
-        cmd = ex.on_clock(stamp, 0.0, 0, 0.0, 'waiting_at_vertex 0', stamp + offset)
-        cmds.append((stamp, cmd.delta, cmd.velocity))
-        if i == 0:
-            assert ex.phase == 'reconfiguring' and ex.move_not_before == lag
-            move = ex.move
-    held = [c for c in cmds if c[0] < lag]
-    assert held and all(d == move.start and v == 0.0 for _, d, v in held)
-    moving = [c for c in cmds if c[0] >= lag]
-    assert ex.move_t0 == lag and abs(move.distance) > 1e-3
-    for stamp, d, v in moving:
-        ref = move.at(min((stamp - lag) * 1e-9, move.duration))
-        assert d == pytest.approx(float(ref[0])) and v == pytest.approx(float(ref[1]))
+    ex.on_measured(0.0, 0.0, 0)
+    ex.on_planner_state('waiting_at_vertex 0', 0)
+    assert ex.phase == 'planning' and ex.state.startswith('planning 0')
+    req = ex.plan_request
+    clock[0] = 40 * MS
+    ex.plan_done(compute(req), 40 * MS)
+    assert ex.phase == 'reconfiguring' and ex.move.t0_ns == 70 * MS
+    ex.plan_done(compute(req), 41 * MS)            # an answer twice: the second is dropped
+    assert ex.phase == 'reconfiguring' and ex.move.t0_ns == 70 * MS
+    core = PlannerCore(traj, lead_ns=30 * MS)
+    core.start(0)
+    out = ex.on_chunk(core.chunk(45 * MS), 45 * MS)
+    before = out.t_ns < 70 * MS
+    assert np.all(out.delta[before] == ex.move.profile.start)
+    moving = ~before & (out.t_ns < ex.move.end_ns)
+    assert np.count_nonzero(moving) > 100 and np.all(np.diff(out.delta[moving]) > 0.0)
 
 
-def test_a_reconfiguration_started_from_a_queue_of_ticks_starts_after_the_queue(setup):
-    """The manager stalls 0.5 s as the run starts: the queued ticks hold delta, then it moves."""
+@pytest.mark.parametrize('first, second', [('continuous', 'discrete'),
+                                           ('semi_continuous_optimal', 'continuous')])
+def test_back_to_back_runs_with_a_strategy_change_between_them(setup, first, second):
+    """The next start begins where the last run left delta; every chunk is feasible."""
     mech, act, traj = setup
-    now = [0]
-    ex = PlanExecutor(mech, act, 'discrete', clock=lambda: now[0])
+    p = Pipeline(mech, act, traj, first)
+    assert p.run() and p.ex.phase == 'done'
+    end = p.task.values[-1, 3]
+    assert end == pytest.approx(get_strategy(first).plan(Problem(mech, traj, act))
+                                .segments[-1].knot_delta[-1], abs=1e-12)
+    p.step(5)
+    assert p.ex.request_strategy(second)[0]
+    p.step(5)
+    assert p.task.values[-1, 3] == end          # a new plan does not move delta at rest
+    assert p.run() and p.ex.phase == 'done'
+    assert p.infeasible == []
+    assert act.within_limits(p.task.t_ns * 1e-9, p.task.values[:, 3], tol=1e-6)
+
+
+def test_a_manager_started_during_a_run_faults_on_the_first_chunk(setup):
+    # the planner's latched state history is replayed to a late manager (idle, a start,
+    # ...): the first chunk, which is never replayed, shows the planner mid-run
+    mech, act, traj = setup
+    core = PlannerCore(traj)
+    core.start(0)
+    core.continue_(50 * MS)
+    ex = PlanExecutor(mech, act, 'discrete')
     ex.set_trajectory(traj)
-    ex.on_measured(0.0, 0.0)
-    latency, stall = 100_000, 500_000_000
-    for i in range(50):                              # on time: idle ticks
-        stamp = i * 2_000_000
-        now[0] = stamp + latency
-        ex.on_clock(stamp, 0.0, 0, 0.0, 'idle', now[0])
-    cmds = []
-    for i in range(50, 600):                         # started at 100 ms; taken from 600 ms on
-        stamp = i * 2_000_000
-        now[0] = max(stamp + latency, 100_000_000 + stall + (i - 50) * 10_000)
-        cmd = ex.on_clock(stamp, 0.0, 0, 0.0, 'waiting_at_vertex 0', now[0])
-        if cmd is not None:
-            cmds.append((stamp, cmd.delta, cmd.velocity))
-        if i == 50:
-            move = ex.move
-            assert ex.phase == 'reconfiguring' and abs(move.distance) > 1e-3
-    backlog = [c for c in cmds if c[0] < 100_000_000 + stall]
-    assert backlog and all(d == move.start and v == 0.0 for _, d, v in backlog)
-    t0 = ex.move_t0                                  # (kept while settling)
-    assert t0 is not None and t0 >= 100_000_000 + stall
-    moved = [c for c in cmds if c[0] >= t0]
-    assert moved and any(v != 0.0 for _, _, v in moved)
-    assert ex.fault is None
+    ex.on_measured(0.0, 0.0, 0)
+    for state in ('idle', 'waiting_at_vertex 0', 'running 0'):
+        ex.on_planner_state(state, 300 * MS)
+    assert ex.phase != 'fault'
+    ex.on_chunk(core.chunk(300 * MS), 300 * MS)
+    assert ex.phase == 'fault' and 'started during a run' in ex.fault

@@ -1,12 +1,12 @@
-"""Unit tests of the planner's state machine (no ROS spinning)."""
-
-import math
+"""Unit tests of the planner's committed motion and its commands (no ROS spinning)."""
 
 import numpy as np
 import pytest
 
-from rrr_redundancy.runtime.planner import PlannerCore, smoothstep, TimeScaling
+from rrr_redundancy.runtime.planner import grid_ceil, PlannerCore, ramp, smoothstep
 from rrr_redundancy.trajectories import polygon
+
+MS = 1_000_000
 
 
 @pytest.fixture
@@ -14,96 +14,126 @@ def traj():
     return polygon([[0.45, 0.45], [0.75, 0.45], [0.55, 0.25]], 0.0, 0.6, name='tri')
 
 
-def _run(core, n, dt=None):
-    return [core.tick(dt) for _ in range(n)]
+def _states(core, t0, t1, step=MS):
+    return [core.state_at(t) for t in range(t0, t1, step)]
 
 
-def test_idle_streams_start_pose_and_start_waits_at_vertex_0(traj):
-    core = PlannerCore(traj, 0.002)
-    assert core.tick().state == 'idle'
-    assert core.tick().pose == (0.45, 0.45, 0.0)
-    assert core.start() == (True, 'started: waiting at vertex 0 for continue')
-    assert not core.start()[0]
-    ticks = _run(core, 10)
-    assert all(t.state == 'waiting_at_vertex 0' and t.pose == (0.45, 0.45, 0.0) for t in ticks)
+def test_idle_then_start_waits_at_vertex_0_from_the_splice(traj):
+    core = PlannerCore(traj, lead_ns=30 * MS)
+    assert core.state_at(0) == 'idle'
+    assert np.array_equal(core.chunk(0).pose[0], [0.45, 0.45, 0.0])
+    ok, msg = core.start(5 * MS)
+    assert ok and msg == 'started: waiting at vertex 0 for continue'
+    assert core.state_at(34 * MS) == 'idle'                # before the splice: unchanged
+    assert core.state_at(35 * MS) == 'waiting_at_vertex 0'
+    assert not core.start(40 * MS)[0]
+    c = core.chunk(40 * MS)
+    assert np.all(c.pose == [0.45, 0.45, 0.0]) and np.all(c.tau == 0.0)
+
+
+def test_the_chunk_is_on_the_grid_up_to_the_horizon(traj):
+    core = PlannerCore(traj, lead_ns=30 * MS, horizon_ns=200 * MS)
+    c = core.chunk(7_300_000)
+    assert c.t_ns[0] == grid_ceil(7_300_000 + 30 * MS, MS)
+    assert np.all(np.diff(c.t_ns) == MS) and np.all(c.t_ns % MS == 0)
+    assert c.t_ns[-1] <= 7_300_000 + 200 * MS < c.t_ns[-1] + MS
+
+
+def test_a_chunk_after_a_command_carries_the_whole_change(traj):
+    # published a little after the command, it still starts at the command's splice
+    core = PlannerCore(traj, lead_ns=30 * MS)
+    core.start(0)
+    core.continue_(100 * MS)
+    c = core.chunk(105 * MS)
+    assert c.t_ns[0] == 130 * MS and c.tau[0] > 0.0
+    assert core.chunk(131 * MS).t_ns[0] == 161 * MS       # the splice passed: from the lead
 
 
 def test_stops_exactly_at_every_vertex_and_waits_for_the_grant(traj):
-    core = PlannerCore(traj, 0.003)             # does not divide the segment durations
-    core.start()
-    assert core.continue_()[0]
+    core = PlannerCore(traj, lead_ns=30 * MS)
+    core.start(0)
+    now = 40 * MS
+    core.continue_(now)
+    now += 31 * MS                                # past the splice
     for k in (1, 2):
-        for _ in range(1000):
-            tick = core.tick(0.003 * (1.0 + 0.3 * math.sin(core.t_motion * 50)))   # jitter
-            if tick.state.startswith('waiting'):
-                break
-        assert tick.state == f'waiting_at_vertex {k}'
-        assert tick.pose == (*traj.vertices[k], 0.0)          # exactly, not approximately
-        assert tick.t_motion == pytest.approx(traj.vertex_times[k], abs=1e-12)
-        held = _run(core, 20)
-        assert all(t.pose == tick.pose for t in held)
-        assert core.continue_()[0]
-    ticks = _run(core, 1000)
-    assert ticks[-1].state == 'done'
-    assert ticks[-1].pose == (*traj.vertices[-1], 0.0)
+        while not core.state_at(now).startswith('waiting'):
+            now += MS
+        assert core.state_at(now) == f'waiting_at_vertex {k}'
+        t, pose, tau, _ = core.sample_at(now)
+        assert np.array_equal(pose, [*traj.vertices[k], 0.0])      # exactly
+        assert tau == traj.vertex_times[k]
+        later = [core.sample_at(now + i * MS)[1] for i in range(20)]
+        assert all(np.array_equal(p, pose) for p in later)
+        assert core.continue_(now)[0]
+        now += 31 * MS
+    while core.state_at(now) != 'done':
+        now += MS
+    assert np.array_equal(core.sample_at(now)[1], [*traj.vertices[-1], 0.0])
 
 
-def test_pre_granted_vertex_is_passed_without_pause(traj):
-    core = PlannerCore(traj, 0.002)
-    core.start()
-    assert not core.pass_next()[0]              # waiting at vertex 0: nothing to pre-grant
-    core.continue_()
-    core.tick()
-    assert not core.continue_()[0]              # running: continue is refused (harmless)
-    ok, msg = core.pass_next()
+def test_grants_in_advance_chain_and_are_passed_without_pause(traj):
+    core = PlannerCore(traj, lead_ns=30 * MS)
+    core.start(0)
+    assert not core.pass_next(0)[0]              # waiting at vertex 0: nothing to pre-grant
+    core.continue_(40 * MS)
+    assert not core.continue_(80 * MS)[0]        # running: continue is refused (harmless)
+    ok, msg = core.pass_next(80 * MS)
     assert ok and 'vertex 1 granted in advance' in msg
-    assert 'already granted' in core.pass_next()[1]
-    states = [t.state for t in _run(core, 400)]
-    assert 'waiting_at_vertex 1' not in states
-    assert 'running 1' in states and 'waiting_at_vertex 2' in states
+    ok, msg = core.pass_next(81 * MS)            # the one after it, in a chain
+    assert ok and 'vertex 2 granted in advance' in msg
+    assert 'already granted' in core.pass_next(82 * MS)[1]
+    states = _states(core, 100 * MS, 900 * MS)
+    assert not any(s.startswith('waiting') for s in states)
+    assert 'running 1' in states and 'running 2' in states and states[-1] == 'done'
 
 
 def test_without_handshake_runs_through(traj):
-    core = PlannerCore(traj, 0.002, handshake=False)
-    core.start()
-    ticks = _run(core, 400)
-    assert not any(t.state.startswith('waiting') for t in ticks)
-    assert ticks[-1].state == 'done'
+    core = PlannerCore(traj, handshake=False, lead_ns=30 * MS)
+    assert core.start(0)[1] == 'started'
+    states = _states(core, 30 * MS, 800 * MS)
+    assert not any(s.startswith('waiting') for s in states) and states[-1] == 'done'
 
 
-def test_hold_mid_segment_ramps_smoothly_and_resumes_from_the_held_time(traj):
-    core = PlannerCore(traj, 0.001, handshake=False, ramp_time=0.1)
-    core.start()
-    _run(core, 80)                               # inside segment 0 (0.23 s)
-    assert core.hold(True)[0]
-    ticks = _run(core, 300)
-    assert ticks[-1].state == 'held 0'
-    t_held = core.t_motion
-    assert 0.08 < t_held < traj.durations[0]
-    assert core.hold(False)[0]
-    ticks += _run(core, 1000)
-    xy = np.array([t.pose[:2] for t in ticks])
-    v = np.hypot(*np.diff(xy, axis=0).T) / 0.001
-    assert np.max(np.abs(np.diff(v))) / 0.001 < 5.78 * traj.segments[0].length / \
-        traj.durations[0] ** 2 + traj.max_speed() * 1.5 / 0.1 + 1.0
-    assert v.max() <= traj.max_speed() * 1.001
-    rates = [t.rate for t in ticks if t.state != 'done']
-    assert min(rates) == 0.0 and max(np.abs(np.diff(rates))) <= 1.5 * 0.001 / 0.1 + 1e-12
-    assert ticks[-1].state == 'done'
+def test_hold_ramps_smoothly_to_rest_and_resumes_from_the_held_time(traj):
+    core = PlannerCore(traj, lead_ns=30 * MS, ramp_time=0.1)
+    core.start(0)
+    core.continue_(0)
+    assert core.hold(True, 100 * MS)[0]
+    assert 'already held' in core.hold(True, 101 * MS)[1]
+    t = np.arange(105, 600) * MS
+    tau = np.array([core.sample_at(int(x))[2] for x in t])
+    rate = np.diff(tau) / 1e-3
+    assert np.allclose(rate[:24], 1.0)                       # until the splice at 130 ms
+    assert np.all(np.diff(rate) <= 1e-9)                     # slowing down monotonically
+    assert rate[-1] == 0.0 and core.state_at(600 * MS).startswith('held 0')
+    held_tau = tau[-1]
+    assert core.hold(False, 600 * MS)[0]
+    tau2 = np.array([core.sample_at(int(x))[2] for x in np.arange(600, 800) * MS])
+    assert tau2[0] == held_tau and tau2[-1] > held_tau      # resumed from the held time
+    assert np.max(np.diff(tau2)) <= 1e-3 + 1e-12
 
 
-def test_hold_refused_when_idle_and_continue_when_idle(traj):
-    core = PlannerCore(traj, 0.002)
-    assert not core.hold(True)[0]
-    assert not core.continue_()[0]
+def test_two_commands_in_one_sample_keep_their_order(traj):
+    core = PlannerCore(traj, lead_ns=30 * MS)
+    core.start(0)
+    core.continue_(40 * MS)
+    assert core.hold(True, 100 * MS)[0]
+    assert core.hold(False, 100 * MS + 1000)[0]              # splices 130 and 131 ms
+    assert core.held_at(130 * MS) and not core.held_at(131 * MS)
+
+
+def test_commands_and_times_are_validated(traj):
+    with pytest.raises(ValueError, match='horizon_ns'):
+        PlannerCore(traj, lead_ns=30 * MS, horizon_ns=20 * MS)
+    with pytest.raises(ValueError, match='ramp_time'):
+        PlannerCore(traj, ramp_time=-1.0)
+    core = PlannerCore(traj)
+    assert not core.hold(True, 0)[0] and not core.continue_(0)[0]
 
 
 def test_time_scaling():
-    s = TimeScaling(0.1)
-    assert s.rate == 1.0 and smoothstep(0.5) == 0.5
-    s.target = 0.0
-    total = sum(s.step(0.001) for _ in range(200))
-    assert s.rate == 0.0
-    assert total == pytest.approx(0.05, abs=1e-4)   # integral of the smoothstep ramp
-    with pytest.raises(ValueError):
-        TimeScaling(-1.0)
+    u = np.linspace(-0.5, 1.5, 9)
+    s = smoothstep(u)
+    assert s[0] == 0.0 and s[-1] == 1.0 and np.all(np.diff(s) >= 0.0)
+    assert np.allclose(ramp(0.0, 1.0, 0.01, 1e-3, 12)[[0, 9, 11]], [0.1, 1.0, 1.0])
+    assert np.all(ramp(1.0, 0.0, 0.0, 1e-3, 3) == 0.0)

@@ -1,51 +1,57 @@
 """
-The redundancy manager's plan executor: runs a strategy's plan against the planner's stream.
+The redundancy manager's plan executor: runs a strategy's plan on the planner's trajectory.
 
-Inputs are events (the planner's state, a tick of its motion clock, a measured delta); the
-outputs are delta commands, requests to grant a vertex (``/trajectory_planner/continue``),
-the manager's state string and log lines. Nothing here spins or touches ROS.
+Inputs are events: a piece of the planner's trajectory (:class:`~.planner.Chunk`: poses and
+motion times at absolute times, published ahead of time), the planner's state, a measured
+delta, the time. Outputs: the same poses with their delta (:class:`TaskChunk`), requests to
+grant a vertex, to hold or resume the planner, the manager's state string and log lines.
+Nothing here spins or touches ROS.
 
-Protocol (see docs/nodes.md): the planner waits at every vertex k that is not granted.
+delta is a function of each sample, so pose and delta never have to be paired: while the
+planner runs segment k, delta is the plan's ``delta_at`` at the sample's motion time (a
+constant for the discrete strategies); at a vertex v the planner waits at (its motion time
+stops at the vertex time), delta is the plan's value before v until the reconfiguration's
+rest-to-rest move (``DeltaActuator.move``), then the move as a function of the absolute time
+from its start. Protocol (docs/nodes.md):
 
-* At a wait the executor (re)plans from segment k if there is no plan, the run starts
-  (k = 0) or a strategy change is pending (the change takes effect there), with the
-  commanded delta as the current one. A reconfiguration of the plan at k is commanded as the
-  time-optimal rest-to-rest move, sampled at the stamps of the planner's clock ticks (the pose
-  is held exactly meanwhile) from the first tick stamped after the plan was ready (``clock``,
-  the receipt times' now, is taken to the stamps' time base by the smallest recent
-  difference between a tick's receipt and its stamp: the ticks queued while the manager was
-  busy, planning or stalled, hold delta at rest); then the
-  executor waits until the measured delta has settled within ``settle_tol`` (and
-  ``settle_vel_tol``) on ``settle_count`` consecutive measurements, and only then asks to
-  grant vertex k.
-* While segment k runs, the delta of a continuous plan is commanded at every clock tick from
-  the plan's profile at the tick's motion time (times the clock's rate for the velocity). If
-  segment k + 1 starts without a reconfiguration, vertex k + 1 is granted in advance, so the
-  planner passes it without a pause (a continuous delta keeps moving through it); a pending
-  strategy change withholds that grant when delta is at rest at the vertex, so that the
-  change takes effect there.
+* A chunk shows where the planner will arrive at vertex v (v >= 1; vertex 0 is the start,
+  seen on the planner's state): the executor (re)plans there if a strategy change is
+  pending, then schedules the plan's reconfiguration at v to start when the planner arrives
+  (or ``lead_ns`` from now, whichever is later), so the pose is held exactly during it. A
+  later chunk that shows the arrival later (a hold) moves a move that has not started yet.
+* After the move, it waits until the measured delta has settled within ``settle_tol``
+  (and ``settle_vel_tol``) on ``settle_count`` consecutive measurements, then asks to grant
+  vertex v. While segment k runs, the vertices after it that need no reconfiguration are
+  granted in advance, one after the other (a continuous delta moves through them, and
+  could not stop there); a pending strategy change withholds the grant of a vertex where
+  delta is at rest, and takes effect there.
 
 Faults (``phase == 'fault'``, with the reason): a plan refused, delta not settled within
-``settle_timeout``, no measured delta for ``state_timeout`` or no clock tick for
-``clock_timeout`` during a run, or the manager started while the planner was in the middle
-of a run. A fault asks to hold the planner (``want_hold``) and commands nothing new; it is
-left by a new start (the planner waiting at vertex 0) or by :meth:`PlanExecutor.reset`
-(``~/reset``): with the planner held in segment k, delta is moved (pose held) to the plan's
-value at the held motion time, settles, and then the planner is resumed (``want_resume``).
-No delta is commanded before the first measured delta, which becomes the commanded one.
+``settle_timeout``, no measured delta for ``state_timeout`` or no planner trajectory for
+``planner_timeout`` during a run, or the manager started while the planner was in the middle
+of a run. A fault asks to hold the planner (``want_hold``), starts and grants nothing, and
+keeps delta the same function of the samples, so the planner's hold brings pose and delta
+to rest together. It is left by a new start or by :meth:`PlanExecutor.reset` (``~/reset``):
+with the planner held in segment k, delta is moved (pose held) to the plan's value at the
+held motion time, settles, and then the planner is resumed (``want_resume``). Nothing is
+published before the first measured delta, which becomes the commanded one.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Callable, List, Optional, Tuple
+from typing import Callable, Dict, List, NamedTuple, Optional, Tuple
 
 import numpy as np
 
+from .planner import grid_ceil, VERTEX_EPS
+from .planning import compute, PlanRequest, PlanResult, Prediction
 from ..actuator import RestToRestMove
-from ..strategies import (get_strategy, Problem, simulate, StrategyError, StrategyOptions,
-                          verify_plan)
+from ..strategies import get_strategy, Problem, StrategyOptions
+
+__all__ = ['check_strategy', 'compute', 'Move', 'PlanExecutor', 'PlanRequest', 'PlanResult',
+           'Prediction', 'TaskChunk']
 
 #: strategies the node suite refuses, with the reason
 OFFLINE_ONLY = {
@@ -54,27 +60,32 @@ OFFLINE_ONLY = {
                             '(rrr_redundancy.strategies.run)',
 }
 
-KEEPALIVE_S = 0.1
+
+class TaskChunk(NamedTuple):
+    """Poses with their delta at absolute times: what kinematics turns into actuators."""
+
+    t_ns: np.ndarray      #: (n,) absolute times (ns)
+    pose: np.ndarray      #: (n, 3) x, y (m), phi (rad)
+    delta: np.ndarray     #: (n,) delta (m)
 
 
 @dataclasses.dataclass
-class DeltaCommand:
-    """A delta setpoint to publish."""
+class Move:
+    """A rest-to-rest move of delta with the pose held at motion time ``tau``."""
 
-    delta: float
-    velocity: float
-    stamp_ns: int
+    profile: RestToRestMove
+    tau: float                 #: motion time (s) of the held pose
+    t0_ns: int                 #: start (absolute, ns)
 
+    @property
+    def end_ns(self) -> int:
+        """Return the end of the move (ns)."""
+        return self.t0_ns + int(math.ceil(self.profile.duration * 1e9))
 
-@dataclasses.dataclass
-class Prediction:
-    """Offline prediction of a plan (strategies.simulate)."""
-
-    switches: int
-    reconfiguration_time: float
-    max_dxy: float
-    max_dphi: float
-    min_abs_det_a: float
+    def at(self, t_ns: np.ndarray) -> np.ndarray:
+        """Return delta (m) at absolute times ``t_ns`` (before the start: its start value)."""
+        tau = np.clip((np.asarray(t_ns) - self.t0_ns) * 1e-9, 0.0, self.profile.duration)
+        return np.asarray(self.profile.at(tau)[0], dtype=float)
 
 
 def check_strategy(name: str) -> Optional[str]:
@@ -88,8 +99,9 @@ def check_strategy(name: str) -> Optional[str]:
     return None
 
 
-#: how fast the estimate of the clock ticks' offset may rise (s per s of stamps)
-OFFSET_RISE = 1e-3
+def _vertex(state: str) -> Tuple[str, Optional[int]]:
+    word, _, arg = state.partition(' ')
+    return word, int(arg) if arg.strip().lstrip('-').isdigit() else None
 
 
 class PlanExecutor:
@@ -99,7 +111,8 @@ class PlanExecutor:
                  options: Optional[StrategyOptions] = None, settle_tol: float = 1e-4,
                  settle_vel_tol: float = 5e-3, settle_count: int = 3,
                  settle_timeout: float = 5.0, state_timeout: float = 0.5,
-                 clock_timeout: float = 0.5, clock: Optional[Callable[[], int]] = None):
+                 planner_timeout: float = 0.5, lead_ns: int = 45_000_000,
+                 dt_ns: int = 1_000_000, clock: Optional[Callable[[], int]] = None):
         reason = check_strategy(strategy)
         if reason:
             raise ValueError(reason)
@@ -113,43 +126,47 @@ class PlanExecutor:
         self.settle_count = settle_count
         self.settle_timeout = settle_timeout
         self.state_timeout = state_timeout
-        self.clock_timeout = clock_timeout
+        self.planner_timeout = planner_timeout
+        self.lead_ns = int(lead_ns)
+        self.dt_ns = int(dt_ns)
+        self.clock = clock                   # now (ns) after planning, or None
         self.trajectory = None
         self.problem = None
         self.plan = None
+        self.segplans: Dict[int, object] = {}    # segment -> SegmentPlan in force
         self.plan_delta0: Optional[float] = None
         self.prediction: Optional[Prediction] = None
         self.phase = 'idle'
         self.vertex = 0              # vertex of the current reconfiguration / settling
         self.segment = 0
-        self.delta_cmd = float(self.options.initial_delta)
-        self.vel_cmd = 0.0
+        self.passed = -1             # highest vertex granted (the planner may pass it)
+        self.delta_cmd = float(self.options.initial_delta)   # delta at rest (m)
         self.target = self.delta_cmd
-        self.move: Optional[RestToRestMove] = None
-        self.move_t0: Optional[int] = None
-        self.move_not_before: Optional[int] = None  # the move starts at a tick stamped later
-        self.clock = clock                        # now (ns) of the receipt times, or None
+        self.move: Optional[Move] = None
+        self.arrival_ns: Optional[int] = None    # when the planner arrives at the vertex
         self.settled_n = 0
-        self.settle_t0: Optional[int] = None
-        self.last_stamp: Optional[int] = None
-        self.last_publish: Optional[int] = None
-        self.want_grant: Optional[int] = None   # vertex to grant, when set
-        self.granted = -1
+        self.future = None                       # the planner's latest chunk
+        self.chunk_ns: Optional[int] = None      # receipt of the latest chunk
+        self.want_grant: Optional[int] = None    # vertex to grant, when set
         self.fault: Optional[str] = None
         self.log: List[str] = []
         self.switches_done = 0
         self.reconfiguration_time_done = 0.0
         self.measured: Optional[Tuple[float, float]] = None
         self.measured_ns: Optional[int] = None
-        self.clock_ns: Optional[int] = None       # receipt time of the last clock tick
-        # receipt minus stamp of the clock ticks, at least (the clock offset and the latency):
-        # the running minimum, rising by OFFSET_RISE to follow a changed offset
-        self.offset_ns: Optional[int] = None
-        self.t_motion = 0.0                       # motion time of the last clock tick
         self.planner_state: Optional[str] = None
-        self.want_hold = False                    # ask the planner to hold
-        self.want_resume = False                  # ask the planner to resume (after reset)
-        self.recovering = False                   # the settling is a reset's, not a vertex's
+        self.want_hold = False                   # ask the planner to hold
+        self.want_resume = False                 # ask the planner to resume (after reset)
+        self.recovering = False                  # the settling is a reset's, not a vertex's
+        self.dropped_samples = 0                 # samples already past when forwarded
+        self.dirty = False                       # delta changed: republish (republish())
+        self.start_checked = False               # the first chunk checked (mid-run?)
+        self.plan_request: Optional[PlanRequest] = None   # filed, not answered yet
+        self._request_id = 0
+        self._then: Optional[Tuple] = None       # what the answer is for
+
+    def _now(self, now_ns: int) -> int:
+        return self.clock() if self.clock is not None else now_ns
 
     # ------------------------------------------------------------------ configuration
 
@@ -162,8 +179,9 @@ class PlanExecutor:
             old, self.strategy, self.pending = self.strategy, name, None
             self.plan = None
             msg = f'strategy {old} -> {name}'
-            if self.trajectory is not None and self.phase != 'fault':
-                self._plan(0, self.delta_cmd)
+            if self.trajectory is not None and self.phase != 'fault' and \
+                    self.measured is not None:
+                self._request_plan(0, self.delta_cmd)
             self.log.append(msg)
             return True, msg
         if name == self.strategy:
@@ -180,68 +198,97 @@ class PlanExecutor:
             return False, f'trajectory ignored: the manager is {self.phase}'
         self.trajectory = trajectory
         self.plan = None
+        self.segplans = {}
         if self.phase == 'fault':
-            if (self.planner_state or 'idle').split(' ')[0] not in ('idle', 'done'):
+            if _vertex(self.planner_state or 'idle')[0] not in ('idle', 'done'):
                 return True, f'trajectory {trajectory.name!r} kept; still in fault ' \
                              f'({self.fault}): reset to recover'
             self.phase, self.fault = 'idle', None
-        self._plan(0, self.delta_cmd)
+        if self.measured is not None:
+            self._request_plan(0, self.delta_cmd)
         if self.planner_state is not None and self.phase == 'idle':
-            self.on_planner_state(self.planner_state, self.last_stamp or 0)   # already waiting
+            self.on_planner_state(self.planner_state, self.measured_ns or 0)
         return True, f'trajectory {trajectory.name!r} with {len(trajectory.segments)} segments'
 
     # ------------------------------------------------------------------ planning
 
-    def _plan(self, start_segment: int, current: float) -> bool:
-        self.problem = Problem(self.mech, self.trajectory, self.actuator, self.options)
-        try:
-            self.plan = get_strategy(self.strategy).plan(self.problem, start_segment, current)
-            verify_plan(self.problem, self.plan, current)   # from delta, feasible, limits
-        except (StrategyError, ValueError) as exc:
+    def _request_plan(self, start_segment: int, delta: float, then: Optional[Tuple] = None):
+        """
+        File a plan request from ``start_segment`` at ``delta`` (see :mod:`.planning`).
+
+        It replaces any request not answered yet; ``then`` says what to do with the answer:
+        None (keep it), ``('vertex', k)`` (go on at vertex k), ``('held', k, tau)`` (the
+        reset of a hold in segment k).
+        """
+        same = self.plan_request is not None and \
+            (self.plan_request.strategy, self.plan_request.start_segment,
+             self.plan_request.delta) == (self.strategy, start_segment, float(delta))
+        if not same:
+            self._request_id += 1
+            self.problem = Problem(self.mech, self.trajectory, self.actuator, self.options)
+            self.plan_request = PlanRequest(self._request_id, self.strategy, self.problem,
+                                            start_segment, float(delta))
+        self._then = then
+
+    def plan_done(self, result: PlanResult, now_ns: int):
+        """Take the answer to :attr:`plan_request` (an answer to an older one is dropped)."""
+        req = self.plan_request
+        if req is None or result.request_id != req.request_id:
+            return
+        self.plan_request, then, self._then = None, self._then, None
+        if result.error:
             self.plan = None
-            self._fault(f'plan refused: {exc}')
-            return False
-        if start_segment == 0:
-            self.plan_delta0 = current
-            self.prediction = self._predict()
+            self._fault(f'plan refused: {result.error}')
+            return
+        self.plan = result.plan
+        k = req.start_segment
+        if k == 0:
+            self.segplans = {}
+        self.segplans.update({sp.index: sp for sp in result.plan.segments})
+        if k == 0:
+            self.plan_delta0 = req.delta
+            self.prediction = result.prediction
             self.switches_done = 0
             self.reconfiguration_time_done = 0.0
-        self.log.append(f'planned {self.strategy} from segment {start_segment}: '
-                        f'{self.plan.switches} switch(es), '
-                        f'{self.plan.reconfiguration_time:.3f} s reconfiguring')
-        return True
+        self.log.append(f'planned {req.strategy} from segment {k}: '
+                        f'{result.plan.switches} switch(es), '
+                        f'{result.plan.reconfiguration_time:.3f} s reconfiguring')
+        if then is None or self.phase != 'planning' or self.vertex != then[1]:
+            return                                  # no longer waited for (held, fault)
+        if then[0] == 'vertex':
+            self._reconfigure_at(then[1], self.arrival_ns, now_ns)
+        else:
+            self._reset_held(then[1], then[2], now_ns)
 
-    def _predict(self) -> Prediction:
-        tl = simulate(self.problem, self.plan, redundant=get_strategy(self.strategy).redundant)
-        with np.errstate(invalid='ignore'):
-            det = np.abs(tl.det_a)
-        return Prediction(self.plan.switches, self.plan.reconfiguration_time,
-                          float(np.max(tl.dxy)), float(np.max(tl.dphi)),
-                          float(np.nanmin(det)) if np.any(np.isfinite(det)) else math.nan)
-
-    def _segment_plan(self, k: int):
-        if self.plan is None:
-            return None
-        for sp in self.plan.segments:
-            if sp.index == k:
-                return sp
-        return None
+    def plan_now(self, now_ns: int = 0):
+        """Compute the filed request here and take it (tests, tools): no worker thread."""
+        if self.plan_request is not None:
+            self.plan_done(compute(self.plan_request), now_ns)
 
     def _fault(self, reason: str):
         self.phase = 'fault'
         self.fault = reason
         self.want_grant = None
         self.want_resume = self.recovering = False
+        self._then = None                        # an answer still to come is only kept
         word = (self.planner_state or '').split(' ')[0]
         self.want_hold = word in ('running', 'holding', 'waiting_at_vertex')
         self.log.append(f'fault: {reason}')
 
     def check_watchdogs(self, now_ns: int):
-        """Fault when the measured delta or the planner's clock is silent during a run."""
-        if self.phase not in ('reconfiguring', 'settling', 'moving'):
+        """Fault when the measured delta or the planner's trajectory is silent in a run."""
+        if self.phase in ('reconfiguring', 'settling'):
+            self._advance(now_ns)
+        if self.phase == 'settling' and self.arrival_ns is not None and \
+                (now_ns - max(self.arrival_ns, self.move.end_ns if self.move else 0)) * 1e-9 \
+                > self.settle_timeout:
+            self._fault(f'delta did not settle at {self.target:.5f} m within '
+                        f'{self.settle_timeout:g} s at vertex {self.vertex}')
+            return
+        if self.phase not in ('planning', 'reconfiguring', 'settling', 'moving'):
             return
         for name, last, timeout in (('/joint_states', self.measured_ns, self.state_timeout),
-                                    ('the planner clock', self.clock_ns, self.clock_timeout)):
+                                    ('planner trajectory', self.chunk_ns, self.planner_timeout)):
             age = math.inf if last is None else (now_ns - last) * 1e-9
             if age > timeout:
                 self._fault(f'no {name} for {age:.3f} s (timeout {timeout:g} s)')
@@ -256,84 +303,73 @@ class PlanExecutor:
         """
         Leave a fault (the ``~/reset`` service): the explicit restart after a fault.
 
-        Refused unless the measured delta and the planner's clock are fresh and the planner
-        is not moving. Planner idle or done: the manager is idle (the next start plans).
-        Waiting at vertex k: (re)plan from k with the measured delta and reconfigure there.
-        Held in segment k: plan from k, move delta (pose held) to the plan's value at the
-        held motion time if that move is safe, settle, then resume the planner.
+        Refused unless the measured delta and the planner's trajectory are fresh and the
+        planner is not moving. Planner idle or done: the manager is idle (the next start
+        plans). Waiting at vertex k: (re)plan from k with the measured delta and reconfigure
+        there. Held in segment k: plan from k, move delta (pose held) to the plan's value at
+        the held motion time if that move is safe, settle, then resume the planner.
         """
         if self.phase != 'fault':
             return False, f'not in fault: the manager is {self.phase}'
         for name, last, timeout in (('/joint_states', self.measured_ns, self.state_timeout),
-                                    ('the planner clock', self.clock_ns, self.clock_timeout)):
+                                    ('planner trajectory', self.chunk_ns, self.planner_timeout)):
             age = math.inf if last is None else (now_ns - last) * 1e-9
             if age > timeout:
                 return False, f'cannot reset: no {name} for {age:.3f} s'
-        word, _, arg = (self.planner_state or '').partition(' ')
-        k = int(arg) if arg.strip().isdigit() else None
+        word, k = _vertex(self.planner_state or '')
         if word in ('running', 'holding'):
             return False, f'cannot reset: the planner is {self.planner_state} (hold it first)'
         old = self.fault
         self.delta_cmd = self.target = float(self.measured[0])
-        self.vel_cmd = 0.0
-        self.fault, self.plan, self.want_hold = None, None, False
+        self.fault, self.plan, self.want_hold, self.move = None, None, False, None
         if word in ('idle', 'done', '') or self.trajectory is None:
             self.phase = 'idle' if word != 'done' else 'done'
+            self.segplans = {}
             self.log.append(f'reset: fault cleared ({old}); start the trajectory')
             return True, 'fault cleared; start the trajectory'
         if word == 'waiting_at_vertex' and k is not None:
-            self.phase = 'idle'
-            self.recovering = False
-            self._at_vertex(k, now_ns, replan=True)
-            if self.phase == 'fault':
-                return False, f'reset refused: {self.fault}'
+            self.phase, self.recovering = 'idle', False
+            self.segplans = {j: sp for j, sp in self.segplans.items() if j < k}
+            self._at_vertex(k, now_ns, now_ns, replan=True)
             self.want_resume = True                   # the planner was held at the fault
             self.log.append(f'reset: fault cleared ({old}); vertex {k} again')
-            return True, f'fault cleared; reconfiguring at vertex {k}'
-        if word == 'held' and k is not None:
-            if not self._plan(k, self.delta_cmd):
-                return False, f'reset refused: {self.fault}'
-            sp = self._segment_plan(k)
-            seg = self.trajectory.segments[k]
-            t = min(max(self.t_motion - seg.t0, 0.0), seg.duration)
-            target = float(sp.delta_at(t)[0])
-            pose = seg.pose_at(t)
-            if not self.problem.move_is_safe(pose[:2], pose[2], pose[2], self.delta_cmd,
-                                             target):
-                self._fault(f'reset refused: moving delta {self.delta_cmd:.5f} -> '
-                            f'{target:.5f} m at the held pose crosses |det A| < '
-                            f'{self.options.det_hard}')
-                return False, self.fault
-            self.vertex = self.segment = k
-            self.target = target
-            self.recovering = True
-            if abs(target - self.delta_cmd) > 0.0:
-                self._start_move(target)
-            else:
-                self._settling(now_ns)
-            self.log.append(f'reset: fault cleared ({old}); delta {self.delta_cmd:.5f} -> '
-                            f'{target:.5f} m at the held pose of segment {k}, then resume')
-            return True, f'fault cleared; delta to {target:.5f} m, then the planner resumes'
+            return True, f'fault cleared; planning and reconfiguring at vertex {k}'
+        if word == 'held' and k is not None and self.future is not None:
+            tau = float(self.future.tau[-1])
+            self.phase, self.vertex, self.segment, self.arrival_ns = 'planning', k, k, now_ns
+            self.log.append(f'reset: fault cleared ({old}); planning from the held pose of '
+                            f'segment {k}')
+            self._request_plan(k, self.delta_cmd, ('held', k, tau))
+            return True, 'fault cleared; planning, then delta to the plan at the held pose, ' \
+                         'then the planner resumes'
         self._fault(old)
         return False, f'cannot reset with the planner {self.planner_state!r}'
+
+    def _reset_held(self, k: int, tau: float, now_ns: int):
+        """After the reset's plan: move delta (pose held) to the plan at the held pose."""
+        seg = self.trajectory.segments[k]
+        t = min(max(tau - seg.t0, 0.0), seg.duration)
+        target = float(self.segplans[k].delta_at(t)[0])
+        pose = seg.pose_at(t)
+        if not self.problem.move_is_safe(pose[:2], pose[2], pose[2], self.delta_cmd, target):
+            self._fault(f'reset refused: moving delta {self.delta_cmd:.5f} -> {target:.5f} m '
+                        f'at the held pose crosses |det A| < {self.options.det_hard}')
+            return
+        self.recovering = True
+        self._start_move(target, tau, now_ns, now_ns)
+        self.log.append(f'reset: delta {self.delta_cmd:.5f} -> {target:.5f} m at the held '
+                        f'pose of segment {k}, then resume')
 
     # ------------------------------------------------------------------ events
 
     def on_planner_state(self, state: str, now_ns: int):
-        """React to the planner's state string."""
-        first = self.planner_state is None
+        """React to the planner's state string (a start, the end, the run it finds)."""
         self.planner_state = state
-        word, _, arg = state.partition(' ')
-        k = int(arg) if arg.strip().lstrip('-').isdigit() else None
-        if first and (word in ('running', 'holding', 'held') or
-                      (word == 'waiting_at_vertex' and k != 0)):
-            self._fault(f'the manager started during a run (planner {state}); reset to '
-                        f'recover')
-            return
+        word, k = _vertex(state)
         if self.phase == 'fault' and word in ('holding', 'held'):
             self.want_hold = False
         if word == 'idle':
-            if self.phase in ('done',):
+            if self.phase == 'done':
                 self.phase = 'idle'
             return
         if word == 'done':
@@ -344,179 +380,253 @@ class PlanExecutor:
         if self.phase == 'fault' and word == 'waiting_at_vertex' and k == 0 and \
                 self.trajectory is not None:
             self.log.append(f'fault cleared by a new start: {self.fault}')
-            self.phase, self.fault, self.plan = 'idle', None, None
-        if self.phase == 'fault' or self.trajectory is None:
+            self.phase, self.fault, self.plan, self.segplans = 'idle', None, None, {}
+        if self.phase == 'fault' or self.trajectory is None or self.measured is None:
             return
-        if self.measured is None:
-            return                  # no run before the actual delta is known (on_measured)
-        if word == 'waiting_at_vertex' and k is not None:
-            self._at_vertex(k, now_ns)
-        elif word in ('running', 'holding', 'held') and k is not None:
-            if self.phase == 'settling' and k == self.vertex and self.want_grant == k:
-                self.granted_ok(k)                   # granted (its answer may be lost)
-            elif self.phase in ('moving', 'idle', 'done') or k != self.segment:
-                self._moving(k)
+        if word == 'waiting_at_vertex' and k == 0 and self.phase in ('idle', 'done'):
+            self.passed = -1
+            self._at_vertex(0, now_ns, now_ns)
 
-    def _apply_pending(self, where: str) -> bool:
-        if self.pending is None:
-            return False
-        old, self.strategy, self.pending = self.strategy, self.pending, None
-        self.log.append(f'strategy {old} -> {self.strategy} at {where}')
-        self.plan = None
-        return True
-
-    def _at_vertex(self, k: int, now_ns: int, replan: bool = False):
-        if self.phase in ('reconfiguring', 'settling') and self.vertex == k:
-            return                                   # repeated state message
-        if self.phase == 'moving' and self.segment == k and self.granted >= k:
-            return                                   # a late message of a granted wait
+    def _at_vertex(self, k: int, arrival_ns: int, now_ns: int, replan: bool = False):
+        """Act on the arrival at vertex ``k`` at ``arrival_ns``: reconfigure or settle."""
         if k == 0:
             self._apply_pending('the start')
-            self.granted = -1
+        elif k - 1 in self.segplans:          # delta where segment k - 1 leaves it
+            self.delta_cmd = float(self.segplans[k - 1].delta_at(
+                self.trajectory.durations[k - 1])[0])
         changed = self._apply_pending(f'vertex {k}')
         stale = k == 0 and (self.plan is None or self.plan_delta0 != self.delta_cmd)
-        if replan or stale or changed or self.plan is None or self._segment_plan(k) is None:
-            if not self._plan(k, self.delta_cmd):
-                return
-        sp = self._segment_plan(k)
         self.vertex = self.segment = k
-        self.vel_cmd = 0.0
-        rec = sp.reconfiguration
+        self.arrival_ns = arrival_ns
+        if replan or stale or changed or k not in self.segplans:
+            self.phase, self.move = 'planning', None   # delta waits at rest for the plan
+            self._request_plan(k, self.delta_cmd, ('vertex', k))
+            return
+        self._reconfigure_at(k, arrival_ns, now_ns)
+
+    def _reconfigure_at(self, k: int, arrival_ns: int, now_ns: int):
+        """With the plan of vertex ``k``: schedule its reconfiguration, or settle."""
+        sp = self.segplans[k]
+        self.vertex = self.segment = k
         self.target = sp.delta_start
-        if rec is not None and abs(sp.delta_start - self.delta_cmd) > 0.0:
-            self._start_move(sp.delta_start)
+        tau = float(self.trajectory.vertex_times[k])
+        if sp.reconfiguration is not None and abs(sp.delta_start - self.delta_cmd) > 0.0:
+            self._start_move(sp.delta_start, tau, arrival_ns, now_ns)
             self.log.append(f'vertex {k}: reconfiguring delta {self.delta_cmd:.5f} -> '
-                            f'{sp.delta_start:.5f} m in {self.move.duration:.3f} s')
-            if not rec.initial:
+                            f'{sp.delta_start:.5f} m in {self.move.profile.duration:.3f} s')
+            if not sp.reconfiguration.initial:
                 self.switches_done += 1
-                self.reconfiguration_time_done += self.move.duration
+                self.reconfiguration_time_done += self.move.profile.duration
         else:
-            self._settling(now_ns)
+            self.move = None
+            self._settling(arrival_ns)
 
-    def _start_move(self, end: float):
+    def _start_move(self, end: float, tau: float, arrival_ns: int, now_ns: int):
         """
-        Command the rest-to-rest move of delta from the commanded value to ``end`` (m).
+        Schedule the rest-to-rest move of delta from the commanded value to ``end`` (m).
 
-        The move starts at the first clock tick stamped at or after now (``clock``, read after
-        the planning, minus the ticks' offset: in the stamps' time base whatever the offset
-        between the two clocks, and whatever the queue of ticks not yet taken): the ticks
-        queued meanwhile are answered with delta at rest, so delta never starts moving with
-        setpoints that are already late (the kinematics node would see them arrive in a
-        burst, faster than the move, and the settling would be timed in their stamps).
+        It starts when the planner arrives (``arrival_ns``), but never before ``lead_ns``
+        after now (read after the planning): the trajectory that carries it must reach the
+        actuators before it starts.
         """
-        self.move = self.actuator.move(self.delta_cmd, end)
-        self.move_t0 = None
-        self.move_not_before = None
-        if self.clock is not None and self.offset_ns is not None:
-            self.move_not_before = self.clock() - self.offset_ns
+        start = max(arrival_ns, grid_ceil(self._now(now_ns) + self.lead_ns, self.dt_ns))
+        self.move = Move(self.actuator.move(self.delta_cmd, end), tau, start)
+        self.dirty = True
+        self.target = float(end)
+        self.arrival_ns = arrival_ns
         self.phase = 'reconfiguring'
 
-    def _settling(self, now_ns: Optional[int]):
+    def _settling(self, arrival_ns: int):
         self.phase = 'settling'
-        self.move = None
         self.settled_n = 0
-        self.settle_t0 = now_ns
+        self.arrival_ns = arrival_ns
+
+    def _advance(self, now_ns: int):
+        """Go from reconfiguring to settling once the move has ended."""
+        if self.phase == 'reconfiguring' and now_ns >= self.move.end_ns:
+            self.delta_cmd = self.move.profile.end
+            self._settling(self.arrival_ns)
 
     def _moving(self, k: int):
         self.phase = 'moving'
         self.segment = k
         self.want_grant = None
-        nxt = k + 1
-        if self.trajectory is None or nxt >= len(self.trajectory.segments) or self.granted >= nxt:
+        self.move = None
+        self._pregrant()
+
+    def _pregrant(self):
+        """
+        Ask to grant the first vertex not granted yet, if delta passes it without a stop.
+
+        Called while moving, after each grant: the vertices that need no reconfiguration
+        are granted in a chain, as early as possible, so the planner's committed future
+        (its preview) never shows a wait at a vertex that delta runs through: delta could
+        not stop there within its acceleration limit.
+        """
+        nxt = self.passed + 1
+        if self.phase != 'moving' or self.trajectory is None or \
+                nxt >= len(self.trajectory.segments) or nxt <= self.segment:
             return
-        sp, sn = self._segment_plan(k), self._segment_plan(nxt)
+        sp, sn = self.segplans.get(nxt - 1), self.segplans.get(nxt)
         if sp is None or sn is None:
             return
         if sn.reconfiguration is not None and abs(sn.delta_start - sp.knot_delta[-1]) > 0.0:
             return                                   # the manager reconfigures there
         at_rest = abs(float(sp.knot_velocity[-1])) <= 1e-9
         if self.pending is not None and at_rest:
-            return                                   # the change takes effect at vertex k + 1
+            return                                   # the change takes effect at vertex nxt
         self.want_grant = nxt
 
-    def on_clock(self, stamp_ns: int, t_motion: float, segment: int, rate: float,
-                 state: Optional[str] = None,
-                 receipt_ns: Optional[int] = None) -> Optional[DeltaCommand]:
+    def on_chunk(self, chunk, now_ns: int) -> Optional[TaskChunk]:
         """
-        Return the delta to command at a tick of the planner's motion clock, if any.
+        Take a piece of the planner's trajectory; return it with its delta, if any.
 
-        ``state`` is the planner's state at the tick: a change is taken as a state event first
-        (the tick may arrive before the state message).
+        The samples already past at ``now_ns`` are left out (counted in
+        ``dropped_samples``); nothing is returned before the first measured delta.
         """
-        if receipt_ns is not None:
-            off = receipt_ns - stamp_ns
-            rise = 0 if self.last_stamp is None else \
-                int(max(stamp_ns - self.last_stamp, 0) * OFFSET_RISE)
-            self.offset_ns = off if self.offset_ns is None else min(self.offset_ns + rise, off)
-        self.last_stamp = stamp_ns
-        self.clock_ns = stamp_ns if receipt_ns is None else receipt_ns
-        self.t_motion = t_motion
-        if state is not None and state != self.planner_state:
-            self.on_planner_state(state, stamp_ns)
-        if self.measured is None:
-            return None                       # the actual delta is not known yet
-        cmd = None
-        if self.phase == 'reconfiguring':
-            if self.move_t0 is None and (self.move_not_before is None or
-                                         stamp_ns >= self.move_not_before):
-                self.move_t0 = stamp_ns
-            tau = -1.0 if self.move_t0 is None else (stamp_ns - self.move_t0) * 1e-9
-            if tau >= self.move.duration:
-                self.delta_cmd, self.vel_cmd = self.move.end, 0.0
-                self._settling(stamp_ns)
-            elif tau >= 0.0:
-                d, v, _ = self.move.at(tau)
-                self.delta_cmd, self.vel_cmd = float(d), float(v)
-            cmd = DeltaCommand(self.delta_cmd, self.vel_cmd, stamp_ns)
-        elif self.phase == 'moving' and segment == self.segment:
-            sp = self._segment_plan(segment)
-            if sp is not None and not sp.constant:
-                seg = self.trajectory.segments[segment]
-                d, v = sp.delta_at(t_motion - seg.t0)
-                self.delta_cmd, self.vel_cmd = float(d), float(v) * rate
-                cmd = DeltaCommand(self.delta_cmd, self.vel_cmd, stamp_ns)
-        if self.phase == 'settling':
-            cmd = DeltaCommand(self.delta_cmd, 0.0, stamp_ns)    # held at every tick
-        if self.phase == 'settling' and self.settle_t0 is not None and \
-                (stamp_ns - self.settle_t0) * 1e-9 > self.settle_timeout:
-            self._fault(f'delta did not settle at {self.target:.5f} m within '
-                        f'{self.settle_timeout:g} s at vertex {self.vertex}')
-        if cmd is None and (self.last_publish is None or
-                            (stamp_ns - self.last_publish) * 1e-9 >= KEEPALIVE_S):
-            cmd = DeltaCommand(self.delta_cmd, self.vel_cmd, stamp_ns)
-        if cmd is not None:
-            self.last_publish = stamp_ns
-        return cmd
-
-    def keepalive(self, now_ns: int) -> Optional[DeltaCommand]:
-        """
-        Return the held delta when the planner's clock is silent (no tick for 0.5 s).
-
-        While ticks arrive, :meth:`on_clock` keeps the setpoint alive with the ticks' stamps;
-        this one (stamped with ``now_ns``) only covers a missing planner.
-        """
-        if self.measured is None:
-            return None                       # the actual delta is not known yet
-        if self.last_stamp is not None and (now_ns - self.last_stamp) * 1e-9 < 0.5:
+        self.future = chunk
+        self.chunk_ns = now_ns
+        if self.trajectory is None or self.measured is None or len(chunk.t_ns) == 0:
             return None
-        if self.last_publish is None or (now_ns - self.last_publish) * 1e-9 >= KEEPALIVE_S:
-            self.last_publish = now_ns
-            return DeltaCommand(self.delta_cmd, 0.0, now_ns)
-        return None
+        first, self.start_checked = not self.start_checked, True
+        if first and self.phase != 'fault' and self._mid_run(chunk):
+            # the planner's state topic replays its history to a late subscriber; the first
+            # chunk (never replayed) shows where the planner really is
+            self._fault(f'the manager started during a run (planner at motion time '
+                        f'{float(chunk.tau[0]):.3f} s, {self.planner_state}); reset to '
+                        f'recover')
+        self._follow(chunk, now_ns)
+        return self.task(now_ns)
 
-    def on_measured(self, delta: float, velocity: float, now_ns: Optional[int] = None):
+    def _mid_run(self, chunk) -> bool:
+        """Whether a chunk is in the middle of a run (neither at the start nor at the end)."""
+        total = float(self.trajectory.vertex_times[-1])
+        tau = chunk.tau
+        return bool(np.any((tau > VERTEX_EPS) & (tau < total - VERTEX_EPS)))
+
+    def _follow(self, chunk, now_ns: int):
+        """Follow the planner along ``chunk``: pre-grant vertices, find its next arrival."""
+        self._advance(now_ns)
+        if self.phase == 'fault':
+            return
+        tv = self.trajectory.vertex_times
+        n = len(self.trajectory.segments)
+        if self.phase in ('idle', 'done') and np.any(chunk.tau <= VERTEX_EPS):
+            self.passed = -1                  # a start ahead: vertex 0 is not passed yet
+        if self.phase == 'moving' and self.segment == n - 1 and n - 1 in self.segplans and \
+                np.any(chunk.tau >= tv[n] - VERTEX_EPS):
+            # the end ahead: delta stays where the last segment leaves it
+            self.delta_cmd = float(self.segplans[n - 1].delta_at(
+                self.trajectory.durations[n - 1])[0])
+        v = self.passed + 1
+        if self.phase == 'moving':
+            # the segment the planner runs at the splice of a request sent now
+            splice = grid_ceil(now_ns + self.lead_ns, self.dt_ns)
+            i = min(int(np.searchsorted(chunk.t_ns, splice)), len(chunk.t_ns) - 1)
+            tau = float(chunk.tau[i])
+            k = int(np.clip(np.searchsorted(tv, tau + VERTEX_EPS, side='right') - 1, 0, n - 1))
+            if v < n and abs(tau - tv[v]) <= VERTEX_EPS:
+                k = v - 1                                 # waiting there, not running
+            if k > self.segment:
+                self._moving(k)
+        if v < 1 or v >= n:
+            return
+        at = np.nonzero(chunk.tau >= tv[v] - VERTEX_EPS)[0]
+        arrival = int(chunk.t_ns[at[0]]) if at.size else None
+        if self.phase == 'moving' and (self.segment != v - 1 or self.want_grant == v):
+            return                        # not there yet, or the vertex will be passed
+        if self.phase == 'moving' and arrival is not None:
+            self._at_vertex(v, arrival, now_ns)
+        elif self.phase in ('planning', 'reconfiguring', 'settling') and self.vertex == v and \
+                not self.recovering:
+            # a move already sent downstream goes on; one not sent yet may be moved
+            not_started = self.move is None or \
+                self.move.t0_ns >= grid_ceil(now_ns + self.lead_ns, self.dt_ns)
+            if arrival is None and not_started:
+                self.log.append(f'vertex {v}: the planner no longer arrives (held); '
+                                f'reconfiguration postponed')
+                if self.move is not None and not self.segplans[v].reconfiguration.initial:
+                    self.switches_done -= 1
+                    self.reconfiguration_time_done -= self.move.profile.duration
+                self.phase, self.move, self.arrival_ns = 'moving', None, None
+                self.segment = v - 1
+                self.dirty = True
+            elif arrival is not None and not_started and arrival != self.arrival_ns:
+                self.arrival_ns = arrival
+                if self.move is not None:
+                    self.move.t0_ns = max(arrival, grid_ceil(now_ns + self.lead_ns,
+                                                             self.dt_ns))
+                    self.dirty = True
+
+    def delta_of(self, t_ns: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """
+        Return delta (n,) for samples at absolute times ``t_ns`` and motion times ``tau``.
+
+        Running samples: the plan of their segment at their motion time. Samples at a vertex
+        not passed yet: the plan's value before it, then the scheduled move. Between runs
+        (idle, done): the commanded delta, where the last run left it.
+        """
+        tau = np.asarray(tau, dtype=float)
+        delta = np.full(tau.shape, self.delta_cmd)
+        if self.trajectory is None or self.phase in ('idle', 'done'):
+            return delta                      # at rest between runs (a new plan is not used)
+        tv = self.trajectory.vertex_times
+        n = len(self.trajectory.segments)
+        seg = np.clip(np.searchsorted(tv, tau + VERTEX_EPS, side='right') - 1, 0, n - 1)
+        at_vertex = np.abs(tau - tv[seg]) <= VERTEX_EPS
+        before = at_vertex & (seg > self.passed)          # waiting: the value before it
+        seg = np.where(before, seg - 1, seg)
+        local = tau - tv[np.maximum(seg, 0)]
+        for k in np.unique(seg):
+            sp = self.segplans.get(int(k))
+            if sp is None:
+                continue
+            m = seg == k
+            delta[m] = sp.delta_at(local[m])[0]
+        delta[seg < 0] = self.delta_cmd
+        if self.move is not None:
+            m = np.abs(tau - self.move.tau) <= VERTEX_EPS
+            delta[m] = self.move.at(np.asarray(t_ns)[m])
+        return delta
+
+    def task(self, now_ns: int, own: bool = False) -> Optional[TaskChunk]:
+        """
+        Return the samples of the planner's latest chunk after ``now_ns``, with their delta.
+
+        None if nothing is left. Forwarded (``own`` false), the samples already past are
+        counted in ``dropped_samples``; republished after a change of the manager's own
+        (``own``), they are the ones sent before.
+        """
+        c = self.future
+        if c is None or self.measured is None:
+            return None
+        self.dirty = False
+        keep = c.t_ns > now_ns
+        if not own:
+            self.dropped_samples += int(np.count_nonzero(~keep))
+        if not keep.any():
+            return None
+        t, tau = c.t_ns[keep], c.tau[keep]
+        return TaskChunk(t, c.pose[keep], self.delta_of(t, tau))
+
+    def republish(self, now_ns: int) -> Optional[TaskChunk]:
+        """Return the replacement to publish after a change of delta's schedule, if any."""
+        return self.task(now_ns, own=True) if self.dirty else None
+
+    def on_measured(self, delta: float, velocity: float, now_ns: int):
         """Take a measured delta (from /joint_states); may ask to grant the vertex."""
         if self.measured is None and self.phase in ('idle', 'done'):
             self.delta_cmd = self.target = float(delta)   # command what the robot has
             self.log.append(f'measured delta {delta:.5f} m taken as the commanded one')
             self.measured, self.measured_ns = (delta, velocity), now_ns
             if self.trajectory is not None and self.phase == 'idle':
-                self._plan(0, self.delta_cmd)
+                self._request_plan(0, self.delta_cmd)
             if self.planner_state is not None:        # a start that waited for it
-                self.on_planner_state(self.planner_state, now_ns or 0)
+                self.on_planner_state(self.planner_state, now_ns)
         self.measured = (delta, velocity)
         self.measured_ns = now_ns
-        if self.phase != 'settling':
+        self._advance(now_ns)
+        if self.phase != 'settling' or self.arrival_ns is None or now_ns < self.arrival_ns:
             return
         if abs(delta - self.target) <= self.settle_tol and abs(velocity) <= self.settle_vel_tol:
             self.settled_n += 1
@@ -537,6 +647,7 @@ class PlanExecutor:
         self.want_resume = False
         if self.recovering:
             self.recovering = False
+            self.passed = max(self.passed, self.vertex)
             self._moving(self.vertex)
             self.log.append(f'reset: planner resumed; segment {self.vertex} goes on')
 
@@ -549,28 +660,42 @@ class PlanExecutor:
 
     def granted_ok(self, vertex: int):
         """Record that the planner granted ``vertex``."""
-        self.granted = max(self.granted, vertex)
+        self.passed = max(self.passed, vertex)
         if self.want_grant == vertex:
             self.want_grant = None
         if self.phase == 'settling' and vertex == self.vertex:
             self.log.append(f'vertex {vertex}: delta settled at {self.target:.5f} m; '
                             f'segment {vertex} starts')
             self._moving(vertex)
+        elif self.want_grant is None:
+            self._pregrant()                 # the chain of vertices passed without a stop
+
+    def grant_unanswered(self, vertex: int, timeout: float):
+        """Fault: the planner did not answer the grant of ``vertex`` in ``timeout`` s."""
+        if self.phase != 'fault':
+            self._fault(f'the planner did not answer the grant of vertex {vertex} within '
+                        f'{timeout:g} s')
 
     def grant_failed(self, vertex: int, message: str):
-        """Record a refused grant (it is retried on the next event if still wanted)."""
+        """Record a refused grant (a refused pre-grant is retried on the next chunk)."""
         self.log.append(f'grant of vertex {vertex} refused: {message}')
         if 'already granted' in message:
             self.granted_ok(vertex)
-        elif self.phase == 'moving':
-            self.want_grant = None              # the planner waits at the vertex then
 
     # ------------------------------------------------------------------ reporting
+
+    def _apply_pending(self, where: str) -> bool:
+        if self.pending is None:
+            return False
+        old, self.strategy, self.pending = self.strategy, self.pending, None
+        self.log.append(f'strategy {old} -> {self.strategy} at {where}')
+        self.plan = None
+        return True
 
     @property
     def state(self) -> str:
         """Return the state string of /redundancy_manager/state."""
-        if self.phase in ('reconfiguring', 'settling'):
+        if self.phase in ('planning', 'reconfiguring', 'settling'):
             head = f'{self.phase} {self.vertex}'
         elif self.phase == 'moving':
             head = f'moving {self.segment}'
