@@ -1,11 +1,12 @@
 """
-Audit of a recorded /actuator_setpoints stream: was anything unsafe commanded (pure logic).
+Audit of recorded actuator samples: was anything unsafe commanded (pure logic).
 
-Used by the reliability tests and the load benchmark: every command must be finite, inside
-the joint limits and the delta stroke, step from the previous one by at most
-``v_max (min(dt, max_dt) + slack)`` (stamps strictly increasing), and be the inverse
-kinematics of a reachable pose with ``sign(det A0) det A >= det_hard`` (the pose is the pose
-setpoint of the same stamp when known, else the forward kinematics near the previous one).
+Used by the reliability tests on the actuator trajectory in effect (the /actuator_trajectory
+messages rebuilt with the JTC's replacement rule): every sample must be finite, inside the
+joint limits and the delta stroke, step from the previous one by at most
+``v_max (min(dt, max_dt) + slack)`` (times strictly increasing), and be the inverse
+kinematics of a reachable pose with ``sign(det A0) det A >= det_hard`` (the pose is the task
+pose of the same time when given, else the forward kinematics near the previous one).
 """
 
 from __future__ import annotations

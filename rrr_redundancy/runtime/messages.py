@@ -2,8 +2,12 @@
 Conversions between the core's numbers and the standard ROS messages of the interface.
 
 Planar poses are PoseStamped / Pose with z = 0 and a yaw quaternion, frame ``base``; SI units.
-Stamps are handled as integer nanoseconds so that a stamp copied along the pipeline
-(pose setpoint -> actuator setpoint -> measured pose) compares exactly.
+Stamps are handled as integer nanoseconds so that a time copied along the pipeline (pose
+trajectory -> task trajectory -> actuator trajectory) compares exactly. Trajectories are
+trajectory_msgs/JointTrajectory: ``header.stamp`` the absolute time of the first point,
+``time_from_start`` relative to it (so the first point is at 0). The nodes publish them
+serialized (:func:`trajectory_bytes`) and subscribe to them raw (:func:`as_arrays`), with the
+numpy codec of :mod:`.cdr`: no Python object per point.
 """
 
 from __future__ import annotations
@@ -11,13 +15,16 @@ from __future__ import annotations
 import math
 from typing import Dict, Iterable, Optional, Sequence, Tuple
 
-from builtin_interfaces.msg import Time
+from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose, PoseStamped
 from nav_msgs.msg import Path
 import numpy as np
 from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from .cdr import decode_joint_trajectory, encode_joint_trajectory
+from .jtc import TrajectoryArrays
 from ..trajectories import Trajectory
 
 FRAME = 'base'
@@ -192,3 +199,120 @@ def parse_state(text: str) -> Tuple[str, Optional[int], Dict[str, str]]:
     word = parts[0] if parts else ''
     k = int(parts[1]) if len(parts) > 1 and parts[1].lstrip('-').isdigit() else None
     return word, k, extra
+
+
+def joint_trajectory(names: Sequence[str], t_ns, positions, velocities=None,
+                     accelerations=None, frame: str = '') -> JointTrajectory:
+    """
+    Return a trajectory_msgs/JointTrajectory of samples at absolute times ``t_ns`` (n,).
+
+    ``positions`` (and the optional ``velocities``, ``accelerations``) are (n, len(names));
+    ``header.stamp`` is ``t_ns[0]``.
+    """
+    t_ns = np.asarray(t_ns, dtype=np.int64)
+    msg = JointTrajectory()
+    msg.header.stamp = from_ns(int(t_ns[0]) if len(t_ns) else 0)
+    msg.header.frame_id = frame
+    msg.joint_names = list(names)
+    rel = (t_ns - t_ns[0]).tolist() if len(t_ns) else []
+    pos = np.asarray(positions, dtype=float).tolist()
+    vel = np.asarray(velocities, dtype=float).tolist() if velocities is not None else None
+    acc = np.asarray(accelerations, dtype=float).tolist() if accelerations is not None \
+        else None
+    points = []
+    for i, r in enumerate(rel):
+        p = JointTrajectoryPoint(positions=pos[i],
+                                 time_from_start=Duration(sec=r // 1_000_000_000,
+                                                          nanosec=r % 1_000_000_000))
+        if vel is not None:
+            p.velocities = vel[i]
+        if acc is not None:
+            p.accelerations = acc[i]
+        points.append(p)
+    msg.points = points
+    return msg
+
+
+def trajectory_bytes(names: Sequence[str], t_ns, positions, velocities=None,
+                     accelerations=None, frame: str = '') -> bytes:
+    """
+    Return the serialized JointTrajectory of samples at absolute times ``t_ns`` (n >= 1,).
+
+    The same message as :func:`joint_trajectory`, for ``Publisher.publish``.
+    """
+    t_ns = np.asarray(t_ns, dtype=np.int64)
+    return encode_joint_trajectory(int(t_ns[0]), frame, names, t_ns - t_ns[0], positions,
+                                   velocities, accelerations)
+
+
+def as_arrays(msg) -> TrajectoryArrays:
+    """
+    Return a JointTrajectory received raw (bytes) or as a message, as arrays.
+
+    ValueError naming the field (or the byte) for what does not parse.
+    """
+    if isinstance(msg, (bytes, bytearray, memoryview)):
+        return decode_joint_trajectory(bytes(msg))[0]
+    return trajectory_arrays(msg)
+
+
+def trajectory_samples(msg, names: Sequence[str], now_ns: int):
+    """
+    Return (t_ns (n,), positions (n, m)) of a JointTrajectory, columns in ``names`` order.
+
+    ``msg``: bytes (a raw subscription), a JointTrajectory or :class:`~.jtc.TrajectoryArrays`.
+    Absolute times: ``header.stamp`` (0 = ``now_ns``) plus ``time_from_start``. Raises
+    ValueError naming the field for a message that does not fit: joint names missing, a
+    point of the wrong size, times not strictly increasing, non-finite positions.
+    """
+    traj = msg if isinstance(msg, TrajectoryArrays) else as_arrays(msg)
+    got = list(traj.joint_names)
+    try:
+        cols = [got.index(n) for n in names]
+    except ValueError:
+        raise ValueError(f'joint_names {got} lack {[n for n in names if n not in got]}') \
+            from None
+    if traj.n_points == 0:
+        raise ValueError('points is empty')
+    if traj.positions.shape[1] != len(got):
+        raise ValueError(f'points[0].positions has {traj.positions.shape[1]} values for '
+                         f'{len(got)} joint_names')
+    pos = traj.positions[:, cols]
+    rel = traj.time_from_start_ns
+    stamp = traj.stamp_ns or int(now_ns)
+    if np.any(np.diff(rel) <= 0):
+        i = int(np.nonzero(np.diff(rel) <= 0)[0][0]) + 1
+        raise ValueError(f'points[{i}].time_from_start {rel[i] * 1e-9:.6f} s is not after '
+                         f'points[{i - 1}] ({rel[i - 1] * 1e-9:.6f} s)')
+    if not np.all(np.isfinite(pos)):
+        i = int(np.nonzero(~np.all(np.isfinite(pos), axis=1))[0][0])
+        raise ValueError(f'points[{i}].positions {pos[i].tolist()} is not finite')
+    return stamp + rel, pos
+
+
+def trajectory_arrays(msg: JointTrajectory) -> TrajectoryArrays:
+    """
+    Return a JointTrajectory as :class:`~.jtc.TrajectoryArrays` (validated by ``jtc.validate``).
+
+    Raises ValueError naming the field when the points have different sizes.
+    """
+    pts = msg.points
+
+    def column(field):
+        rows = [getattr(p, field) for p in pts]
+        sizes = {len(r) for r in rows}
+        if sizes == {0} or not rows:
+            return None
+        if len(sizes) > 1:
+            i = next(i for i, r in enumerate(rows) if len(r) != len(rows[0]))
+            raise ValueError(f'points[{i}].{field} has {len(rows[i])} values, points[0] '
+                             f'{len(rows[0])}')
+        return np.array(rows, dtype=float)
+
+    pos = column('positions')
+    if pos is None:
+        pos = np.zeros((len(pts), 0))
+    tfs = np.array([int(p.time_from_start.sec) * 1_000_000_000 + int(p.time_from_start.nanosec)
+                    for p in pts], dtype=np.int64)
+    return TrajectoryArrays(tuple(msg.joint_names), to_ns(msg.header.stamp), tfs, pos,
+                            column('velocities'), column('accelerations'))

@@ -4,38 +4,41 @@ Simulated actuators of the mock driver and the geometry of the RViz markers (pur
 Four actuators (theta_1..3 in rad, delta in m) with position and velocity limits, delta also
 with an acceleration limit, read back quantized at the resolution (0.025 deg, 40 um).
 
-Model: an ideal servo for feasible command streams. At each tick the latest command is
-applied exactly when it is within the position limits, within one tick's travel at v_max of
-the current positions (so the positions never jump, whatever the commands did, e.g. after
-dropped commands), within the :class:`~.gates.StepGate` rules (per-actuator velocity limit
-over the commands' stamps, plus slack) and, for delta, the
-change of its commanded velocity is within ``a_max (dt + slack)``; otherwise the actuators
-slew toward it, thetas at v_max, delta with a braking-curve tracker at v_max and a_max.
-``at_command`` says whether the positions are those of a command (the measured pose is then
-stamped with the command's stamp, see docs/nodes.md).
-
-Faults: ``drop`` (commands ignored), ``delay`` (commands applied ``delay`` s late), ``stuck``
-(one actuator frozen).
+Model: an ideal servo for feasible commands (:class:`MockActuators`), fed at every tick of
+the update loop with what the trajectory controller commands (:mod:`.jtc`). Fault: ``stuck``
+(one actuator frozen); the driver adds dropped and delayed trajectories.
 """
 
 from __future__ import annotations
 
-import collections
 import math
 from typing import Optional, Sequence
 
 import numpy as np
 
-from .gates import JOINT_NAMES, StepGate
+from .trajectory_gate import JOINT_NAMES
 
 RESOLUTION = (math.radians(0.025),) * 3 + (40e-6,)
+#: bandwidth (rad/s) of delta's servo while a command is beyond the limits
+SERVO_BANDWIDTH = 100.0
 
 
 class MockActuators:
-    """The four simulated actuators."""
+    """
+    The four simulated actuators, advanced in batches of ticks.
+
+    :meth:`advance` takes the desired positions at the next k ticks (what the trajectory
+    controller commands, ``dt`` apart) and moves the actuators: exactly to them when every
+    step is within the position limits, within ``v_max dt`` and, for delta, the change of
+    velocity within ``a_max dt`` (an ideal servo for a feasible command); otherwise,
+    tick by tick, the thetas slew at ``v_max`` and delta follows a critically damped servo on
+    the command (its velocity as feed-forward) within ``v_max`` and ``a_max``, so that it
+    lags a slightly infeasible command by little and catches up; the tick counts as a limit
+    event.
+    """
 
     def __init__(self, initial, lower, upper, v_max, a_max_delta=15.0,
-                 resolution: Sequence[float] = RESOLUTION, slack: float = 5e-3):
+                 resolution: Sequence[float] = RESOLUTION):
         self.pos = np.array(initial, dtype=float)
         self.vel = np.zeros(4)
         self.lower = np.asarray(lower, dtype=float)
@@ -43,30 +46,13 @@ class MockActuators:
         self.v_max = np.asarray(v_max, dtype=float)
         self.a_max = float(a_max_delta)
         self.resolution = np.asarray(resolution, dtype=float)
-        self.slack = float(slack)
-        self.steps = StepGate(self.v_max, slack)
-        self.steps.accept(0, self.pos)
-        self.command = None            # (stamp_ns, q (4,), delta velocity)
-        self.applied_stamp: Optional[int] = None
-        self.applied_vel = 0.0
-        self.at_command = False
-        self.queue = collections.deque()
-        self.drop = False
-        self.delay = 0.0
         self.stuck: Optional[int] = None
         self.limit_events = 0
-        self.received = 0
 
     def reset(self, q):
         """Put the actuators at ``q`` (at rest), as if they had been moved there."""
         self.pos = np.array(q, dtype=float)
         self.vel = np.zeros(4)
-        self.steps.reset()
-        self.steps.accept(0, self.pos)
-        self.command = None
-        self.applied_stamp = None
-        self.applied_vel = 0.0
-        self.at_command = False
 
     def set_stuck(self, name: str):
         """Freeze the actuator called ``name`` ('' for none)."""
@@ -77,65 +63,67 @@ class MockActuators:
             raise ValueError(f'unknown actuator {name!r}; known: {list(JOINT_NAMES)}')
         self.stuck = JOINT_NAMES.index(name)
 
-    def on_command(self, stamp_ns: int, q, delta_velocity: float, now_ns: int):
-        """Queue a command (positions ordered as JOINT_NAMES)."""
-        self.received += 1
-        if self.drop:
-            return
-        self.queue.append((now_ns, (int(stamp_ns), np.array(q, dtype=float),
-                                    float(delta_velocity))))
+    def advance(self, dt: float, desired, desired_vel=None) -> np.ndarray:
+        """
+        Move through the desired positions (k, 4) of k ticks ``dt`` s apart; return (k, 4).
 
-    def step(self, dt: float, now_ns: int):
-        """Advance the simulation by ``dt`` seconds."""
-        while self.queue and (now_ns - self.queue[0][0]) * 1e-9 >= self.delay:
-            self.command = self.queue.popleft()[1]
+        ``desired_vel`` (k, 4): the command's velocities (default: its differences), used
+        only where the command is beyond the limits.
+        """
+        desired = np.asarray(desired, dtype=float).reshape(-1, 4)
+        k = len(desired)
+        if k == 0:
+            return np.zeros((0, 4))
+        path = np.vstack([self.pos, desired])
+        vel = np.diff(path, axis=0) / dt
+        dv = np.diff(np.concatenate([[self.vel[3]], vel[:, 3]])) / dt
+        tol = 1.0 + 1e-6
+        ok = np.all(np.abs(vel) <= self.v_max * tol) and \
+            np.all(np.abs(dv) <= self.a_max * tol) and \
+            np.all((desired >= self.lower) & (desired <= self.upper)) and self.stuck is None
+        if ok:
+            out = desired.copy()
+            self.vel = vel[-1].copy()
+        else:
+            if desired_vel is None:
+                desired_vel = vel
+            dv_cmd = np.nan_to_num(np.asarray(desired_vel, dtype=float).reshape(-1, 4))
+            out = np.empty((k, 4))
+            for i in range(k):
+                out[i] = self._track(np.clip(desired[i], self.lower, self.upper), dv_cmd[i],
+                                     dt)
+        self.pos = out[-1].copy()
+        return out
+
+    def _track(self, q, q_vel, dt):
         old = self.pos.copy()
-        if self.command is not None:
-            stamp, q, vd = self.command
-            if self.applied_stamp != stamp or not np.array_equal(q, self.pos):
-                self._track(stamp, np.clip(q, self.lower, self.upper), vd, dt)
+        step = q - self.pos
+        vd = step[3] / dt
+        if np.all(np.abs(step) <= self.v_max * dt * (1 + 1e-6)) and \
+                abs(vd - self.vel[3]) <= self.a_max * dt * (1 + 1e-6):
+            self.pos = q.copy()
+        else:
+            self.limit_events += 1
+            lim = self.v_max[:3] * dt
+            self.pos[:3] += np.clip(step[:3], -lim, lim)
+            # delta: a PD servo on the command (100 rad/s, critically damped) with the
+            # command's velocity as feed-forward, its acceleration saturated at a_max
+            x, v = self.pos[3], self.vel[3]
+            w = SERVO_BANDWIDTH
+            acc = w * w * (q[3] - x) + 2.0 * w * (q_vel[3] - v)
+            acc = max(-self.a_max, min(self.a_max, acc))
+            v1 = max(-self.v_max[3], min(self.v_max[3], v + acc * dt))
+            self.pos[3] = x + v1 * dt
         if self.stuck is not None:
             self.pos[self.stuck] = old[self.stuck]
-            if self.at_command and self.command is not None and \
-                    self.command[1][self.stuck] != old[self.stuck]:
-                self.at_command = False
-        self.vel = (self.pos - old) / dt if dt > 0 else np.zeros(4)
+        self.vel = (self.pos - old) / dt
+        return self.pos.copy()
 
-    def _track(self, stamp, q, vd, dt):
-        feasible = False
-        in_reach = bool(np.all(np.abs(q - self.pos) <= self.v_max * dt * (1.0 + 1e-9)))
-        if self.at_command and in_reach and self.steps.check(stamp, q) is None:
-            feasible = True
-            if self.applied_stamp is not None:
-                dts = max((stamp - self.applied_stamp) * 1e-9, 0.0)
-                feasible = abs(vd - self.applied_vel) <= \
-                    self.a_max * (dts + self.slack) * 1.001
-        elif not self.at_command:
-            feasible = in_reach          # catching up after a slew: within one tick's travel
-        if feasible:
-            self.pos = q.copy()
-            self.steps.accept(stamp, q)
-            self.applied_stamp, self.applied_vel = stamp, vd
-            self.at_command = True
-            return
-        self.limit_events += 1
-        self.at_command = False
-        lim = self.v_max[:3] * dt
-        self.pos[:3] += np.clip(q[:3] - self.pos[:3], -lim, lim)
-        # delta: braking curve plus feed-forward, within v_max and a_max
-        x, v = self.pos[3], self.applied_vel
-        e = q[3] - x
-        v_des = vd + math.copysign(min(abs(e) / dt, math.sqrt(1.6 * self.a_max * abs(e))), e)
-        v_des = max(-self.v_max[3], min(self.v_max[3], v_des))
-        acc = max(-self.a_max, min(self.a_max, (v_des - v) / dt))
-        v1 = v + acc * dt
-        self.pos[3] = x + 0.5 * (v + v1) * dt
-        self.applied_vel = v1
-
-    def measured(self) -> np.ndarray:
-        """Return the positions quantized at the resolution."""
+    def measured(self, q=None) -> np.ndarray:
+        """Return positions (default: the current ones) quantized at the resolution."""
+        q = self.pos if q is None else np.asarray(q, dtype=float)
         r = self.resolution
-        return np.where(r > 0, np.round(self.pos / np.where(r > 0, r, 1.0)) * r, self.pos)
+        return np.where(r > 0, np.round(q / np.where(r > 0, r, 1.0)) * r, q)
 
 
 def follow_pose(mech, q_prev, q, pose_prev, max_step=0.02):

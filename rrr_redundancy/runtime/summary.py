@@ -1,58 +1,71 @@
 """
 Analysis of a recorded run (the main job's summary and the node tests' checks).
 
-A :class:`Recording` holds what a monitor received: the pose setpoints, the planner's clock
-ticks (stamp, state), the delta setpoints, the measured poses (stamped with the stamp of the
-setpoint they realize) and the measured delta. :func:`analyze` turns it into a
-:class:`Summary`: the reconfigurations seen (windows of ticks during which the planner waited
-at a vertex), whether the pose stayed constant and delta within its limits in each, whether
-delta had settled before each segment started, the measured pose errors against the
-first-order bound ``|J| dtheta`` of the commanded pose and delta, and min |det A|.
+A :class:`Recording` holds what a monitor received: the trajectories the nodes exchanged,
+rebuilt into the samples in effect (:class:`~.timeline.Timeline`: the planner's poses and
+motion times, the manager's poses with delta, kinematics' actuator positions), the measured
+poses and delta (stamped with the driver's update tick, on the same 1 ms grid) and the
+states. :func:`analyze` turns it into a :class:`Summary`: the reconfigurations (windows of
+samples at rest at a vertex), whether the pose stayed constant and delta within its limits
+in each, whether delta had settled before each segment started, the measured pose errors
+against the first-order bound ``|J| dtheta`` of the commanded pose and delta, and
+min |det A| as commanded.
 """
 
 from __future__ import annotations
 
-import bisect
 import dataclasses
 import math
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
+from .timeline import Timeline
+
+
+def _timeline4():
+    return Timeline(4)
+
 
 @dataclasses.dataclass
 class Recording:
-    """Samples received by a monitor during one run."""
+    """What a monitor received during one run."""
 
-    setpoints: List[Tuple[int, float, float, float]] = dataclasses.field(default_factory=list)
-    ticks: List[Tuple[int, float, int, str]] = dataclasses.field(default_factory=list)
-    deltas: List[Tuple[int, float, float]] = dataclasses.field(default_factory=list)
+    #: /ee_trajectory in effect: x, y, phi, motion time
+    poses: Timeline = dataclasses.field(default_factory=_timeline4)
+    #: /task_trajectory in effect: x, y, phi, delta
+    task: Timeline = dataclasses.field(default_factory=_timeline4)
+    #: /actuator_trajectory in effect: theta_1..3, delta (when recorded)
+    commands: Timeline = dataclasses.field(default_factory=_timeline4)
     measured: List[Tuple[int, float, float, float]] = dataclasses.field(default_factory=list)
     joints: List[Tuple[int, float, float]] = dataclasses.field(default_factory=list)
-    #: /actuator_setpoints: (stamp ns, theta_1, theta_2, theta_3, delta), when recorded
-    commands: List[Tuple[int, float, float, float, float]] = dataclasses.field(
-        default_factory=list)
     #: /joint_states positions (stamp ns, theta_1, theta_2, theta_3, delta), when recorded
     positions: List[Tuple[int, float, float, float, float]] = dataclasses.field(
         default_factory=list)
     manager_states: List[Tuple[int, str]] = dataclasses.field(default_factory=list)
     planner_states: List[Tuple[int, str]] = dataclasses.field(default_factory=list)
+    #: (receipt ns, first sample ns) of every trajectory received, per topic
+    arrivals: Dict[str, List[Tuple[int, int]]] = dataclasses.field(default_factory=dict)
 
     def clear(self):
         """Drop everything recorded so far."""
         for f in dataclasses.fields(self):
-            getattr(self, f.name).clear()
+            v = getattr(self, f.name)
+            if isinstance(v, Timeline):
+                setattr(self, f.name, Timeline(v.values.shape[1]))
+            else:
+                v.clear()
 
 
 @dataclasses.dataclass
 class Window:
-    """Ticks during which the planner waited at one vertex."""
+    """Samples during which the planner rested at one vertex (a wait)."""
 
     vertex: int
     first_ns: int
     last_ns: int
-    end_ns: Optional[int]          #: stamp of the first tick of the segment after it
-    pose_spread: float             #: largest deviation of the pose setpoint from its first value
+    end_ns: Optional[int]          #: time of the first sample of the segment after it
+    pose_spread: float             #: largest deviation of the pose from its first value
     delta_from: float
     delta_to: float
     delta_moved: bool
@@ -61,7 +74,7 @@ class Window:
 
     @property
     def duration(self) -> float:
-        """Return the wait (s): from its first tick to the first tick of the segment."""
+        """Return the wait (s): from its first sample to the first sample of the segment."""
         end = self.end_ns if self.end_ns is not None else self.last_ns
         return (end - self.first_ns) * 1e-9
 
@@ -83,96 +96,86 @@ class Summary:
     unmatched: int
     min_abs_det_a: float
     completed: bool
-    duration: float            #: from the first to the last tick (s)
-    setpoints: int
-    max_setpoint_step: float   #: largest change of the pose setpoint between ticks (m)
+    duration: float            #: from the first to the last moving sample (s)
+    setpoints: int             #: samples in effect of the pose trajectory
+    max_setpoint_step: float   #: largest change of the pose between samples (m)
 
 
-def _delta_at(deltas, stamps, t):
-    i = bisect.bisect_right(stamps, t) - 1
-    return deltas[i] if i >= 0 else math.nan
+def _runs(mask):
+    """Return [(start, stop)] index ranges of the True runs of ``mask``."""
+    m = np.concatenate([[False], np.asarray(mask, bool), [False]])
+    d = np.diff(m.astype(np.int8))
+    return list(zip(np.nonzero(d == 1)[0], np.nonzero(d == -1)[0]))
 
 
-def analyze(rec: Recording, mech, actuator, settle_tol: float = 1e-4,
+def analyze(rec: Recording, mech, actuator, vertex_times, settle_tol: float = 1e-4,
             limit_tol: float = 1e-3) -> Summary:
-    """Analyze a recording (see the module docstring)."""
-    sp = {s[0]: s[1:] for s in rec.setpoints}
-    d_stamps = [d[0] for d in rec.deltas]
-    d_values = [d[1] for d in rec.deltas]
-    ticks = sorted(rec.ticks)
+    """Analyze a recording; ``vertex_times`` (n + 1,) are the trajectory's (s)."""
+    t, pv = rec.poses.t_ns, rec.poses.values
+    task_t, task = rec.task.t_ns, rec.task.values
+    tv = np.asarray(vertex_times, dtype=float)
     windows = []
-    i = 0
-    while i < len(ticks):
-        word, _, arg = ticks[i][3].partition(' ')
-        if word != 'waiting_at_vertex':
-            i += 1
-            continue
-        k = int(arg.split()[0])
-        j = i
-        while j + 1 < len(ticks) and ticks[j + 1][3].split()[:2] == ['waiting_at_vertex', str(k)]:
-            j += 1
-        first, last = ticks[i][0], ticks[j][0]
-        end = ticks[j + 1][0] if j + 1 < len(ticks) else None
-        poses = np.array([sp[t[0]] for t in ticks[i:j + 1] if t[0] in sp])
-        spread = float(np.max(np.abs(poses - poses[0]))) if len(poses) else math.nan
-        win = [(s, d) for s, d in zip(d_stamps, d_values) if first <= s <= last]
-        d0 = _delta_at(d_values, d_stamps, first)
-        d1 = _delta_at(d_values, d_stamps, last)
-        if math.isnan(d1) and d_values:          # no delta command yet: the next one
-            d0 = d1 = d_values[bisect.bisect_right(d_stamps, last) if
-                               bisect.bisect_right(d_stamps, last) < len(d_values) else -1]
-        ok = True
-        if len(win) >= 2:
-            t = np.array([w[0] for w in win], dtype=np.int64)
-            t = (t - t[0]) * 1e-9
-            ok = actuator.within_limits(t, [w[1] for w in win], tol=limit_tol)
-        settled = None
-        if end is not None:
-            js = [jv for jv in rec.joints if jv[0] <= end]
-            if js:
-                settled = abs(js[-1][1] - d1) <= settle_tol
-        windows.append(Window(k, first, last, end, spread, d0, d1,
-                              bool(abs(d1 - d0) > 0.0), ok, settled))
-        i = j + 1
+    if len(t):
+        k_of = np.full(len(t), -1)
+        for k, tk in enumerate(tv[:-1]):
+            k_of[np.abs(pv[:, 3] - tk) <= 1e-9] = k
+        js = np.array(rec.joints) if rec.joints else np.zeros((0, 3))
+        for k in range(len(tv) - 1):
+            for a, b in _runs(k_of == k):
+                if b - a < 2:
+                    continue                     # passed through, not a wait
+                first, last = int(t[a]), int(t[b - 1])
+                end = int(t[b]) if b < len(t) else None
+                spread = float(np.max(np.abs(pv[a:b, :3] - pv[a, :3])))
+                ia, ib = np.searchsorted(task_t, [first, last + 1])
+                d = task[ia:ib, 3]
+                if len(d) == 0:
+                    continue
+                ok = len(d) < 2 or actuator.within_limits((task_t[ia:ib] - first) * 1e-9, d,
+                                                          tol=limit_tol)
+                settled = None
+                if end is not None and len(js):
+                    before = js[js[:, 0] <= end]
+                    if len(before):
+                        settled = bool(abs(before[-1, 1] - d[-1]) <= settle_tol)
+                windows.append(Window(k, first, last, end, spread, float(d[0]), float(d[-1]),
+                                      bool(abs(d[-1] - d[0]) > 0.0), bool(ok), settled))
+    windows.sort(key=lambda w: w.first_ns)
     switches = sum(1 for w in windows if w.vertex > 0 and w.delta_moved)
     rtime = sum(w.duration for w in windows if w.vertex > 0 and w.delta_moved)
 
-    # measured against the setpoint it realizes
-    pairs = [(m, sp[m[0]]) for m in rec.measured if m[0] in sp]
-    unmatched = len(rec.measured) - len(pairs)
+    # measured against the setpoint in effect at its tick
     max_dxy = max_dphi = ratio_xy = ratio_phi = bxy = bphi = 0.0
-    if pairs:
-        meas = np.array([p[0][1:] for p in pairs])
-        ref = np.array([p[1] for p in pairs])
-        dl = np.array([_delta_at(d_values, d_stamps, p[0][0]) for p in pairs])
-        okd = np.isfinite(dl)
-        meas, ref, dl = meas[okd], ref[okd], dl[okd]
-        if len(ref):
+    matched = unmatched = 0
+    if rec.measured and len(task_t):
+        m = np.array(rec.measured)
+        i = np.searchsorted(task_t, m[:, 0].astype(np.int64))
+        ok = (i < len(task_t)) & (task_t[np.minimum(i, len(task_t) - 1)] == m[:, 0])
+        matched, unmatched = int(ok.sum()), int((~ok).sum())
+        if ok.any():
+            ref = task[i[ok]]
+            meas = m[ok, 1:]
             exy = np.hypot(meas[:, 0] - ref[:, 0], meas[:, 1] - ref[:, 1])
             ephi = np.abs(np.angle(np.exp(1j * (meas[:, 2] - ref[:, 2]))))
-            bound_xy, bound_phi = mech.max_pose_error(ref, dl)
+            bound_xy, bound_phi = mech.max_pose_error(ref[:, :3], ref[:, 3])
             max_dxy, max_dphi = float(exy.max()), float(ephi.max())
             ratio_xy = float(np.max(exy / bound_xy))
             ratio_phi = float(np.max(ephi / bound_phi))
             bxy, bphi = float(np.max(bound_xy)), float(np.max(bound_phi))
-    st = sorted(rec.setpoints)
     min_det = math.nan
     step = 0.0
-    if st:
-        poses = np.array([s[1:] for s in st])
-        dl = np.array([_delta_at(d_values, d_stamps, s[0]) for s in st])
-        ok = np.isfinite(dl)
-        if ok.any():
-            det = mech.det_a(poses[ok], dl[ok])
+    if len(task_t):
+        det = mech.det_a(task[:, :3], task[:, 3])
+        if np.any(np.isfinite(det)):
             min_det = float(np.nanmin(np.abs(det)))
-        if len(poses) > 1:
-            step = float(np.max(np.hypot(*np.diff(poses[:, :2], axis=0).T)))
-    completed = any(s[1].split()[:1] == ['done'] for s in rec.planner_states) or \
-        any(t[3].split()[:1] == ['done'] for t in ticks)
-    duration = (ticks[-1][0] - ticks[0][0]) * 1e-9 if ticks else 0.0
+    if len(t) > 1:
+        step = float(np.max(np.hypot(*np.diff(pv[:, :2], axis=0).T)))
+    completed = any(s[1].split()[:1] == ['done'] for s in rec.planner_states)
+    moving = np.nonzero(np.any(np.diff(pv[:, :3], axis=0) != 0, axis=1))[0] if len(t) > 1 \
+        else []
+    duration = (t[moving[-1] + 1] - t[moving[0]]) * 1e-9 if len(moving) else 0.0
     return Summary(windows, switches, rtime, max_dxy, max_dphi, ratio_xy, ratio_phi, bxy, bphi,
-                   len(pairs), unmatched, min_det, completed, duration, len(rec.setpoints),
-                   step)
+                   matched, unmatched, min_det, completed, float(duration), len(t), step)
 
 
 def table(summary: Summary, strategy: str, prediction: Dict[str, str]) -> str:

@@ -1,0 +1,111 @@
+"""
+When kinematics sends its checked trajectory to the joint_trajectory_controller, and from where.
+
+A JTC takes a new trajectory over at its arrival and, until the first point, runs a quintic
+from its own state to that point (docs/nodes.md). That bridge reproduces a polynomial piece
+of the path exactly, but across a change of acceleration it overshoots, by up to 68 % of an
+acceleration reversal whatever its length: delta's rest-to-rest moves switch between
++a_max, 0 and -a_max, so a bridge across a switch would command more than the actuator can.
+
+:class:`Sender` keeps what the controller has (``sent``) apart from what kinematics checked
+(the gate's timeline), and sends a trajectory from a transport time ahead (``min_lead``):
+
+* when nothing differs from what was sent, nothing is sent;
+* when the bridge window ``[now, now + min_lead]`` has no change of delta's acceleration,
+  at once;
+* otherwise from the last sample before the change, when that is not too soon (3/5 of the
+  lead): the bridge stays on one piece;
+* otherwise (the change is imminent) it waits until the change has passed, or until the
+  last moment that gets the first difference in time (``deadline``).
+
+Times are ns on the 1 ms grid; nothing here touches ROS.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple, Optional
+
+import numpy as np
+
+from .timeline import Timeline
+from .trajectory_gate import derivatives, first_point
+
+
+class Send(NamedTuple):
+    """A trajectory to send: times (n,) ns; positions, velocities, accelerations (n, 4)."""
+
+    t_ns: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+
+
+class Sender:
+    """The policy above; :meth:`due` is called on every new checked trajectory and tick."""
+
+    def __init__(self, min_lead_ns: int, tick_ns: int = 10_000_000, rtol: float = 1e-3):
+        self.min_lead_ns = int(min_lead_ns)
+        self.tick_ns = int(tick_ns)        # how often due() is called at least
+        self.rtol = rtol
+        self.sent = Timeline(4, keep_ns=1_000_000_000)   # what the controller has
+        self.first_ns = 0                  # the first point of the last trajectory sent
+
+    def forget(self):
+        """Forget what was sent (the controller may have restarted): send everything again."""
+        self.sent = Timeline(4, keep_ns=1_000_000_000)
+        self.first_ns = 0
+
+    def first_difference(self, checked: Timeline, now_ns: int) -> Optional[int]:
+        """
+        Return the first time after now where the checked samples differ from the sent.
+
+        Only from the first point sent on: before it the controller bridges to it.
+        """
+        start = max(now_ns + 1, self.first_ns)
+        tt, qq = checked.window(start, (checked.end_ns() or now_ns) + 1)
+        if len(tt) == 0:
+            return None
+        st, sq = self.sent.window(int(tt[0]), int(tt[-1]) + 1)
+        n = min(len(st), len(tt))
+        same = np.zeros(len(tt), dtype=bool)
+        if n:
+            same[:n] = (st[:n] == tt[:n]) & np.all(
+                np.abs(sq[:n] - qq[:n]) <= 1e-12 * np.maximum(np.abs(qq[:n]), 1.0), axis=1)
+        if same.all():
+            return None
+        return int(tt[int(np.argmin(same))])
+
+    def due(self, checked: Timeline, now_ns: int, force: bool = False) -> Optional[Send]:
+        """
+        Return what to send now (and take it as sent), or None to wait or send nothing.
+
+        ``force``: send now whatever the window holds (a stop).
+        """
+        diff = self.first_difference(checked, now_ns)
+        if diff is None:
+            return None
+        end = checked.end_ns()
+        tt, qq = checked.window(now_ns - 2_000_000, end + 1)
+        if len(tt) < 3:
+            return None
+        vv, aa = derivatives(tt, qq)
+        m = int(np.searchsorted(tt, now_ns, side='right'))
+        want = now_ns + self.min_lead_ns
+        i = int(np.searchsorted(tt, want))
+        if i >= len(tt):
+            return None
+        window = aa[m:i + 1, 3]
+        scale = max(float(np.max(np.abs(window))), 1e-12) if len(window) else 1.0
+        exact = len(window) == 0 or bool(np.all(np.abs(window - window[0]) <= self.rtol * scale))
+        if not exact:
+            # the last sample before the change, if that is not too soon; else the lead
+            j = m + max(first_point(tt[m:], aa[m:, 3:], now_ns + self.min_lead_ns * 3 // 5,
+                                    want), 0)
+            deadline = diff - self.min_lead_ns
+            if j == i and not force and now_ns + self.tick_ns < deadline:
+                return None                        # wait until the change has passed
+            i = j
+        out = Send(tt[i:], qq[i:], vv[i:], aa[i:])
+        self.sent.add(out.t_ns, out.q)
+        self.first_ns = int(out.t_ns[0])
+        return out

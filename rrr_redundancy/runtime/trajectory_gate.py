@@ -1,0 +1,218 @@
+"""
+The kinematics node's gate: every sample of a task trajectory checked before it is published.
+
+:class:`TrajectoryGate` turns a :class:`~.executor.TaskChunk` (poses and delta at absolute
+times) into actuator positions, velocities and accelerations, for the whole chunk at once,
+and refuses the chunk when any sample is non-finite, outside the delta stroke, unreachable (a
+chain cannot close), at ``sign(det A0) det A < det_hard`` (too close to a type-2 singularity,
+or the other assembly mode; ``A0`` is the first sample ever accepted), outside the joint
+limits, or beyond the velocity or acceleration limits, the new chunk's first samples
+included, which are differentiated together with the samples in effect before them, so
+that a replacement that does not continue what was sent is refused too.
+
+Velocities and accelerations are finite differences on the sample grid (second order,
+:func:`derivatives`): exact for the quadratic pieces of delta's moves, O(dt^2) otherwise.
+The angles are unwrapped against the setpoint in effect (continuous, multi-turn), so that
+the IK's (-pi, pi] range never makes a 2 pi step.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple, Optional, Sequence, Tuple
+
+import numpy as np
+
+from .timeline import Timeline
+
+JOINT_NAMES = ('theta_1', 'theta_2', 'theta_3', 'delta')
+#: relative tolerance of the velocity and acceleration checks (finite-difference rounding)
+RTOL = 1e-6
+
+
+def derivatives(t_ns: np.ndarray, q: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """
+    Return velocity and acceleration (n, m) of samples ``q`` (n, m) at times ``t_ns`` (n,).
+
+    Second-order finite differences (``numpy.gradient``, one-sided at the ends); zeros for a
+    single sample, first order for two.
+    """
+    q = np.asarray(q, dtype=float)
+    n = len(q)
+    if n < 2:
+        return np.zeros_like(q), np.zeros_like(q)
+    t = (np.asarray(t_ns, dtype=np.int64) - int(t_ns[0])) * 1e-9
+    order = 2 if n >= 3 else 1
+    v = np.gradient(q, t, axis=0, edge_order=order)
+    a = np.gradient(v, t, axis=0, edge_order=order) if n >= 3 else np.zeros_like(q)
+    return v, a
+
+
+class GateResult(NamedTuple):
+    """Outcome of :meth:`TrajectoryGate.check` for a chunk of n samples."""
+
+    ok: bool
+    reason: str                    #: '' when accepted
+    t_ns: np.ndarray               #: (n,) absolute times (ns)
+    q: Optional[np.ndarray]        #: (n, 4) theta_1..3 (rad), delta (m)
+    v: Optional[np.ndarray]        #: (n, 4) velocities
+    a: Optional[np.ndarray]        #: (n, 4) accelerations
+    det_a: np.ndarray              #: (n,) signed det A (NaN where unreachable)
+    gamma: np.ndarray              #: (n,) error gain (m per m of actuator error)
+    dxy: np.ndarray                #: (n,) first-order maximal translational error (m)
+    dphi: np.ndarray               #: (n,) first-order maximal rotational error (rad)
+
+
+def _at(t_ns, i) -> str:
+    return f'sample {i} (t = {int(t_ns[i]) * 1e-9:.3f} s)'
+
+
+class TrajectoryGate:
+    """Inverse kinematics of task chunks with every check of the kinematics node."""
+
+    def __init__(self, mechanism, det_hard: float = 2e-3,
+                 theta_limits: Sequence[Tuple[float, float]] = ((-2 * math.pi, 2 * math.pi),) * 3,
+                 v_max: Sequence[float] = (20.0, 20.0, 20.0, 3.0),
+                 a_max: Sequence[float] = (2000.0, 2000.0, 2000.0, 20.0),
+                 keep_ns: int = 1_000_000_000):
+        if mechanism.n_prismatic != 1:
+            raise ValueError('the node suite needs exactly one prismatic actuator')
+        self.mech = mechanism
+        self.det_hard = float(det_hard)
+        self.theta_limits = np.asarray(theta_limits, dtype=float)
+        self.stroke = mechanism.prismatic[0].stroke
+        self.v_max = np.asarray(v_max, dtype=float)
+        self.a_max = np.asarray(a_max, dtype=float)
+        self.sign: Optional[float] = None
+        self.published = Timeline(4, keep_ns=keep_ns)   # actuator positions in effect
+
+    def reset(self):
+        """Forget what was published (the next chunk is taken as it is)."""
+        self.published = Timeline(4, keep_ns=self.published.keep_ns)
+
+    def check(self, t_ns, pose, delta) -> GateResult:
+        """Check and solve a chunk; on success it becomes the trajectory in effect."""
+        t_ns = np.asarray(t_ns, dtype=np.int64)
+        pose = np.asarray(pose, dtype=float).reshape(-1, 3)
+        delta = np.asarray(delta, dtype=float).reshape(-1)
+        n = len(t_ns)
+        nan = np.full(n, math.nan)
+
+        def refuse(reason, det=nan, ev=None):
+            if ev is None:
+                return GateResult(False, reason, t_ns, None, None, None, det, nan, nan, nan)
+            return GateResult(False, reason, t_ns, None, None, None, det,
+                              np.asarray(ev.gamma), np.asarray(ev.dxy), np.asarray(ev.dphi))
+
+        if n == 0 or len(pose) != n or len(delta) != n:
+            return refuse(f'malformed chunk: {n} times, {len(pose)} poses, {len(delta)} deltas')
+        if np.any(np.diff(t_ns) <= 0):
+            i = int(np.nonzero(np.diff(t_ns) <= 0)[0][0]) + 1
+            return refuse(f'{_at(t_ns, i)} is not after the one before')
+        bad = ~(np.all(np.isfinite(pose), axis=1) & np.isfinite(delta))
+        if bad.any():
+            i = int(np.nonzero(bad)[0][0])
+            return refuse(f'non-finite {_at(t_ns, i)}: pose {pose[i].tolist()}, delta '
+                          f'{delta[i]}')
+        lo, hi = self.stroke
+        out = (delta < lo) | (delta > hi)
+        if out.any():
+            i = int(np.nonzero(out)[0][0])
+            return refuse(f'delta = {delta[i]:.6f} m at {_at(t_ns, i)} is outside the stroke '
+                          f'[{lo}, {hi}] m')
+        ev = self.mech.evaluate(pose, delta)
+        reach = np.asarray(ev.chain_reachable).reshape(n, -1)
+        if not reach.all():
+            i = int(np.nonzero(~reach.all(axis=1))[0][0])
+            chains = [j + 1 for j, ok in enumerate(reach[i]) if not ok]
+            return refuse(f'pose {np.round(pose[i], 6).tolist()} at {_at(t_ns, i)} is '
+                          f'unreachable (chain {chains} cannot close)', ev=ev)
+        det = np.asarray(ev.det_a, dtype=float).reshape(n)
+        sign = self.sign if self.sign is not None else (1.0 if det[0] >= 0.0 else -1.0)
+        low = sign * det < self.det_hard
+        if low.any():
+            i = int(np.nonzero(low)[0][0])
+            return refuse(f'|det A| = {abs(det[i]):.3g} at {_at(t_ns, i)} is below the hard '
+                          f'limit {self.det_hard:g} (type-2 singularity or another assembly '
+                          f'mode)', det, ev)
+        theta = np.asarray(ev.theta, dtype=float).reshape(n, 3)
+        # what is in effect before, however long ago: the join and the angles' turns
+        before_t, before_q = self.published.window(-2 ** 62, int(t_ns[0]))
+        before_t, before_q = before_t[-2:], before_q[-2:]
+        ref = before_q[-1, :3] if len(before_q) else theta[0]
+        first = ref + np.remainder(theta[0] - ref + math.pi, 2.0 * math.pi) - math.pi
+        theta = np.unwrap(np.vstack([first, theta[1:]]), axis=0)
+        out = (theta < self.theta_limits[:, 0]) | (theta > self.theta_limits[:, 1])
+        if out.any():
+            i, j = (int(x[0]) for x in np.nonzero(out))
+            return refuse(f'theta_{j + 1} = {theta[i, j]:.5f} rad at {_at(t_ns, i)} is outside '
+                          f'its limits {self.theta_limits[j].tolist()}', det, ev)
+        q = np.column_stack([theta, delta])
+        tt = np.concatenate([before_t, t_ns])
+        v_all, a_all = derivatives(tt, np.vstack([before_q, q]))
+        m = len(before_t)
+        for name, val, lim in (('velocity', v_all, self.v_max), ('acceleration', a_all,
+                                                                 self.a_max)):
+            over = np.abs(val) > lim * (1.0 + RTOL)
+            if over.any():
+                i, j = (int(x[0]) for x in np.nonzero(over))
+                where = _at(t_ns, i - m) if i >= m else f'the join with the trajectory in ' \
+                    f'effect (t = {int(tt[i]) * 1e-9:.3f} s)'
+                return refuse(f'{JOINT_NAMES[j]} {name} {val[i, j]:.6g} at {where} exceeds '
+                              f'its limit {lim[j]:g}', det, ev)
+        self.sign = sign
+        self.published.add(t_ns, q)
+        return GateResult(True, '', t_ns, q, v_all[m:], a_all[m:], det, np.asarray(ev.gamma),
+                          np.asarray(ev.dxy), np.asarray(ev.dphi))
+
+
+def smooth_stop(timeline: Timeline, t0_ns: int, ramp_time: float, dt_ns: int = 1_000_000):
+    """
+    Return (t_ns, q) of a stop along the trajectory in effect, from ``t0_ns`` on.
+
+    The trajectory is re-timed with a time scaling that ramps from 1 to 0 with a smoothstep
+    over ``ramp_time`` (s), so the motion stops on the same path (no new pose: the samples
+    were checked), with velocities scaled continuously to zero; the ramp is shortened when
+    the trajectory in effect ends sooner (it covers ``ramp_time / 2`` of it). Sampled
+    every ``dt_ns`` from ``t0_ns`` to the stop and one sample at rest after it; positions
+    are linear between the timeline's samples. None when nothing is in effect after t0.
+    """
+    end = timeline.end_ns()
+    if end is None or end <= t0_ns:
+        return None
+    ramp = min(float(ramp_time), 2.0 * (end - t0_ns) * 1e-9)
+    n = max(int(math.ceil(ramp * 1e9 / dt_ns)), 1)
+    t = t0_ns + dt_ns * np.arange(n + 2, dtype=np.int64)
+    u = np.clip((t - t0_ns) * 1e-9 / ramp, 0.0, 1.0) if ramp > 0 else np.ones(len(t))
+    # motion time elapsed: integral of 1 - smoothstep(u) = u - u^3 + u^4 / 2, times ramp
+    s = t0_ns + (u - u ** 3 + 0.5 * u ** 4) * ramp * 1e9
+    tt, qq = timeline.window(t0_ns - dt_ns, end + 1)
+    q = np.column_stack([np.interp(s, tt, qq[:, j]) for j in range(qq.shape[1])])
+    return t, q
+
+
+def first_point(t_ns: np.ndarray, a: np.ndarray, earliest_ns: int, wanted_ns: int,
+                rtol: float = 1e-3) -> int:
+    """
+    Return the index of the sample a trajectory sent to a JTC should start at.
+
+    ``t_ns`` (n,) and the accelerations ``a`` (n, m) of the checked samples; the trajectory
+    starts at the first sample at or after ``wanted_ns`` (now plus its transport), unless
+    an acceleration changes between the first sample and that one. From its arrival to its
+    first point the JTC runs a quintic from its state to that point, which reproduces a
+    polynomial piece of the path exactly but overshoots across a change of acceleration (by
+    up to 68 % of a reversal at the limit, whatever its length). The first point is then the
+    last sample before the change, when that is not before ``earliest_ns``: the bridge stays
+    on one piece. -1 when no sample is at or after ``wanted_ns``.
+    """
+    t_ns = np.asarray(t_ns, dtype=np.int64)
+    a = np.asarray(a, dtype=float).reshape(len(t_ns), -1)
+    i = int(np.searchsorted(t_ns, wanted_ns))
+    if i >= len(t_ns):
+        return -1
+    scale = np.maximum(np.max(np.abs(a[:i + 1]), axis=0), 1e-12)
+    same = np.all(np.abs(a[:i + 1] - a[0]) <= rtol * scale, axis=1)
+    if same.all():
+        return i
+    j = int(np.argmin(same)) - 1          # the last sample before the first change
+    return j if j >= 0 and t_ns[j] >= earliest_ns else i

@@ -1,0 +1,123 @@
+"""When kinematics sends to the JTC: the controller's bridge never crosses a switch of delta."""
+
+import numpy as np
+import pytest
+
+from rrr_redundancy.actuator import RestToRestMove
+from rrr_redundancy.runtime.jtc import ActiveTrajectory, TrajectoryArrays
+from rrr_redundancy.runtime.sending import Sender
+from rrr_redundancy.runtime.timeline import Timeline
+from rrr_redundancy.runtime.trajectory_gate import derivatives, first_point, JOINT_NAMES
+
+MS = 1_000_000
+LEAD = 25 * MS
+A_MAX = 15.0
+
+
+def _move_timeline(t0_ns=100 * MS, start=0.0, end=0.05, n_ms=400):
+    """Delta's rest-to-rest move from ``t0_ns`` (thetas constant), on the 1 ms grid."""
+    move = RestToRestMove(start, end, 3.0, A_MAX)
+    t = np.arange(n_ms, dtype=np.int64) * MS
+    q = np.zeros((n_ms, 4))
+    q[:, :3] = [0.1, 0.2, 0.3]
+    q[:, 3] = move.at(np.clip((t - t0_ns) * 1e-9, 0.0, move.duration))[0]
+    tl = Timeline(4)
+    tl.add(t, q)
+    return tl, move
+
+
+def _jtc_peak_acceleration(sent, state_tl, arrival_ns):
+    """
+    Peak |delta acceleration| a JTC at 1 kHz commands when ``sent`` arrives at ``arrival_ns``.
+
+    The JTC takes over from its state (the trajectory it had: ``state_tl``) at the previous
+    tick; the acceleration is the second difference of the positions it commands, the two
+    ticks before the arrival included, as the actuators (and the mock) see them.
+    """
+    jtc = ActiveTrajectory(JOINT_NAMES)
+    t_s, q_s = state_tl.window(arrival_ns - 3 * MS, arrival_ns)
+    v, a = derivatives(t_s, q_s)
+    traj = TrajectoryArrays(JOINT_NAMES, int(sent.t_ns[0]), sent.t_ns - sent.t_ns[0], sent.q,
+                            sent.v, sent.a)
+    jtc.replace(traj, arrival_ns, q_s[-1], v[-1], a[-1], state_time_ns=int(t_s[-1]))
+    ticks = np.arange(arrival_ns, int(sent.t_ns[-1]), MS, dtype=np.int64)
+    cmd = np.concatenate([q_s[-2:, 3], jtc.sample(ticks).positions[:, 3]])
+    return float(np.max(np.abs(np.diff(cmd, 2)))) / 1e-6
+
+
+def test_nothing_is_sent_when_nothing_changed():
+    tl, _ = _move_timeline()
+    sender = Sender(LEAD)
+    first = sender.due(tl, 0)
+    assert first is not None and first.t_ns[0] == LEAD
+    assert sender.due(tl, 5 * MS) is None
+
+
+def test_a_window_without_a_switch_is_sent_at_once_from_the_lead():
+    tl, _ = _move_timeline(t0_ns=300 * MS)
+    sender = Sender(LEAD)
+    out = sender.due(tl, 10 * MS)
+    assert out.t_ns[0] == 10 * MS + LEAD and np.all(np.diff(out.t_ns) == MS)
+    assert np.array_equal(out.q, tl.window(out.t_ns[0], out.t_ns[-1] + 1)[1])
+
+
+def _send_when_due(sender, checked, now):
+    """Call due() at every timer tick from ``now`` until it sends; return (now, out)."""
+    out = sender.due(checked, now)
+    while out is None:
+        now += 10 * MS
+        out = sender.due(checked, now)
+    return now, out
+
+
+def _assert_within_limit(out, state_tl, now):
+    """From any arrival until its first point, the JTC commands delta within its limit."""
+    for arrival in range(now + MS, int(out.t_ns[0]) + 1, MS):
+        peak = _jtc_peak_acceleration(out, state_tl, arrival)
+        assert peak <= A_MAX * 1.01, (now * 1e-6, arrival * 1e-6, peak)
+
+
+@pytest.mark.parametrize('now_ms', range(30, 76, 3))
+def test_a_change_checked_a_lead_ahead_is_never_bridged(now_ms):
+    # the controller has delta at rest; a move from 100 ms is checked at now_ms
+    tl, _ = _move_timeline()
+    sender = Sender(LEAD, tick_ns=10 * MS)
+    rest = Timeline(4)
+    rest.add(tl.t_ns, np.repeat(tl.values[:1], len(tl.t_ns), axis=0))
+    sender.sent, sender.first_ns = rest, 0
+    now, out = _send_when_due(sender, tl, now_ms * MS)
+    assert now + LEAD * 3 // 5 <= out.t_ns[0] <= 100 * MS + MS   # before the change
+    _assert_within_limit(out, rest, now)
+
+
+@pytest.mark.parametrize('now_ms', range(100, 280, 3))
+def test_an_extension_during_a_move_never_bridges_a_switch(now_ms):
+    # the controller has the move up to now + 50 ms; the rest of it is checked at now_ms
+    tl, _ = _move_timeline()
+    now = now_ms * MS
+    sender = Sender(LEAD, tick_ns=10 * MS)
+    t, q = tl.window(0, now + 50 * MS)
+    sender.sent.add(t, q)
+    now, out = _send_when_due(sender, tl, now)
+    assert out.t_ns[0] >= now + LEAD * 3 // 5 and out.t_ns[0] <= now_ms * MS + 50 * MS
+    _assert_within_limit(out, tl, now)
+
+
+def test_a_forced_send_does_not_wait():
+    tl, move = _move_timeline()
+    switch = 100 * MS + int(move.duration / 2 * 1e9)      # acceleration +a -> -a
+    now = switch - 7 * MS                                # imminent: the sender would wait
+    sender = Sender(LEAD)
+    sender.sent.add(*tl.window(0, now + 50 * MS))
+    assert sender.due(tl, now) is None
+    assert sender.due(tl, now, force=True) is not None
+
+
+def test_first_point_before_a_change():
+    t = np.arange(40, dtype=np.int64) * MS
+    a = np.zeros((40, 1))
+    a[20:] = 15.0
+    assert first_point(t, a, 5 * MS, 30 * MS) == 19        # the last sample before it
+    assert first_point(t, a, 25 * MS, 30 * MS) == 30       # too soon: from the lead
+    assert first_point(t, np.zeros((40, 1)), 5 * MS, 30 * MS) == 30
+    assert first_point(t, a, 5 * MS, 50 * MS) == -1

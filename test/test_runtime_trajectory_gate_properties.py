@@ -1,0 +1,88 @@
+"""
+Property-based invariants of kinematics' trajectory gate (hypothesis), whatever the chunks.
+
+Every sample of every chunk the gate accepts is finite, inside the joint limits and the
+delta stroke, reachable, at ``sign(det A0) det A >= det_hard`` (on the side where it
+started), and within the velocity and acceleration limits, the join with the chunk in
+effect included. The chunks are straight lines between poses drawn over the workspace, with
+delta drawn over its stroke, so many of them cross a type-2 singularity; the test also
+checks that the singularity guard was exercised.
+"""
+
+import math
+
+from hypothesis import given, HealthCheck, settings, strategies as st
+import numpy as np
+from rrr_redundancy.mechanism import Mechanism
+from rrr_redundancy.runtime.trajectory_gate import derivatives, TrajectoryGate
+
+MECH = Mechanism.paper(working_mode=('right',) * 3)
+DET_HARD = 5e-3
+LIMITS = ((-2.5, 2.5), (-math.pi, 4.0), (-4.0, math.pi))
+V_MAX = (20.0, 20.0, 20.0, 3.0)
+A_MAX = (2000.0, 2000.0, 2000.0, 20.0)
+MS = 1_000_000
+REFUSED = []                      # the reasons of every refusal, over all the examples
+
+pose = st.tuples(st.floats(0.3, 0.9), st.floats(0.1, 0.7), st.floats(-0.6, 0.6))
+chunk = st.tuples(pose, st.floats(-0.5, 0.5), st.integers(5, 60), st.sampled_from([
+    'continue', 'continue', 'continue', 'jump', 'nan']))
+
+
+def _samples(start_pose, start_delta, end_pose, end_delta, n, t0):
+    u = np.linspace(0.0, 1.0, n + 1)[1:, None]
+    p = np.asarray(start_pose) + u * (np.asarray(end_pose) - np.asarray(start_pose))
+    d = start_delta + u[:, 0] * (end_delta - start_delta)
+    return t0 + MS * np.arange(1, n + 1, dtype=np.int64), p, d
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(chunk, min_size=3, max_size=12))
+def test_every_accepted_sample_keeps_every_invariant(chunks):
+    gate = TrajectoryGate(MECH, DET_HARD, LIMITS, V_MAX, A_MAX)
+    last_pose, last_delta, t = np.array([0.6, 0.35, 0.0]), 0.0, 10 * 10 ** 9
+    reasons = []
+    for end_pose, end_delta, n, kind in chunks:
+        tt, p, d = _samples(last_pose, last_delta, end_pose, end_delta, n, t)
+        if kind == 'jump':
+            tt = tt + 5 * MS                      # a gap and a jump in the middle of nowhere
+        if kind == 'nan':
+            p[n // 2, 0] = math.nan
+        res = gate.check(tt, p, d)
+        if not res.ok:
+            reasons.append(res.reason)
+            continue
+        assert np.all(np.isfinite(res.q))
+        assert np.all((res.q[:, :3] >= np.array(LIMITS)[:, 0]) &
+                      (res.q[:, :3] <= np.array(LIMITS)[:, 1]))
+        assert np.all(np.abs(res.q[:, 3]) <= 0.5)
+        assert np.all(gate.sign * res.det_a >= DET_HARD)
+        theta, ok = MECH.inverse_kinematics(p, d)
+        assert np.all(ok)
+        # the velocity and acceleration of everything in effect, joins included
+        te, qe = gate.published.window(0, int(tt[-1]) + 1)
+        v, a = derivatives(te, qe)
+        assert np.all(np.abs(v) <= np.array(V_MAX) * (1 + 1e-6))
+        assert np.all(np.abs(a) <= np.array(A_MAX) * (1 + 1e-6))
+        last_pose, last_delta, t = p[-1], d[-1], int(tt[-1])
+    REFUSED.extend(reasons)
+
+
+def test_the_singularity_guard_was_exercised():
+    # run after the property: some drawn chunks were refused for their |det A|
+    assert any('det A' in r for r in REFUSED)
+
+
+def test_a_chunk_after_a_long_gap_still_joins_and_keeps_the_turns():
+    # the trajectory in effect ended 5 s ago (nothing new was sent meanwhile): the next
+    # chunk is joined with it and its angles unwrapped against it, never 2 pi away
+    gate = TrajectoryGate(MECH, DET_HARD)
+    p0 = np.array([0.6, 0.35, 0.0])
+    t0 = 10 * 10 ** 9
+    first = gate.check(t0 + MS * np.arange(1, 11), np.tile(p0, (10, 1)), np.zeros(10))
+    assert first.ok
+    later = t0 + 5 * 10 ** 9 + MS * np.arange(1, 11)
+    res = gate.check(later, np.tile(p0, (10, 1)), np.zeros(10))
+    assert res.ok and np.allclose(res.q[0], first.q[-1], rtol=0, atol=1e-12)
+    jump = gate.check(later + 10 * MS, np.tile(p0 + [0.05, 0, 0], (10, 1)), np.zeros(10))
+    assert not jump.ok and 'join' in jump.reason
