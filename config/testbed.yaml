@@ -1,13 +1,14 @@
 # Parameters of the node suite on the test bed (ROS 2 params-file format), used by
 # launch/testbed.launch.py: hardware_interface forwards to a ros2_control
-# forward_command_controller; the measured state comes from joint_state_broadcaster on
-# /joint_states. SI units: m, rad, s.
+# joint_trajectory_controller (or samples for a forward_command_controller); the measured
+# state comes from joint_state_broadcaster on /joint_states. SI units: m, rad, s.
 trajectory_planner:
   ros__parameters:
     trajectory: t_I
     phi: 0.0
     duration: 1.5
-    rate_hz: 500.0
+    lead_time: 0.045
+    preview_horizon: 0.2
     vertex_handshake: true
     hold_ramp_time: 0.2
     manager_timeout: 0.5           # s, hold when the manager's heartbeat stops
@@ -21,26 +22,25 @@ redundancy_manager:
     settle_count: 5
     settle_timeout: 5.0
     state_timeout: 0.5             # s, fault (and hold) when /joint_states is silent in a run
-    clock_timeout: 0.5
+    planner_timeout: 0.5
 kinematics:
   ros__parameters:
     det_hard: 0.002
     v_max: [20.0, 20.0, 20.0, 3.0]
-    step_slack: 0.005
-    max_step_dt: 0.1
-    max_stamp_age: 0.5
+    a_max: [2000.0, 2000.0, 2000.0, 20.0]
+    min_lead_time: 0.025
     state_timeout: 1.0             # the backstop; the hardware interface trips at 0.1 s
-    delta_timeout: 1.2
 hardware_interface:
   ros__parameters:
-    controller: forward_position_controller
-    # hardware joint names in the controller's order, and the setpoint name of each
+    controller_type: joint_trajectory_controller   # or forward_command_controller
+    controller: joint_trajectory_controller
+    # hardware joint names in the controller's order, and the /actuator_trajectory name of each
     joints: [theta_1, theta_2, theta_3, delta]
-    setpoint_names: [theta_1, theta_2, theta_3, delta]
+    trajectory_names: [theta_1, theta_2, theta_3, delta]
     lower: [-6.283185307179586, -6.283185307179586, -6.283185307179586, -0.5]
     upper: [6.283185307179586, 6.283185307179586, 6.283185307179586, 0.5]
     v_max: [20.0, 20.0, 20.0, 3.0]
     max_start_error: [0.02, 0.02, 0.02, 0.002]
-    command_timeout: 0.1
     state_timeout: 0.1
-    step_slack: 0.005
+    starvation_margin: 0.05
+    rate_hz: 1000.0                # forward_command_controller only

@@ -3,6 +3,11 @@
 __all__ = ['suite_description']
 
 
+#: without a hardware_interface, the mock's JTC takes kinematics' trajectories directly
+REMAPS = {'mock_driver': [('/joint_trajectory_controller/joint_trajectory',
+                           '/actuator_trajectory')]}
+
+
 def suite_description(nodes, params_name):
     """
     Return a LaunchDescription running ``nodes`` (executable = node name) with a params file.
@@ -18,6 +23,7 @@ def suite_description(nodes, params_name):
     from launch.substitutions import LaunchConfiguration
     from launch_ros.actions import Node
 
+    direct = 'hardware_interface' not in nodes
     default = os.path.join(get_package_share_directory('rrr_redundancy'), 'config',
                            params_name)
     params = LaunchConfiguration('params_file')
@@ -25,4 +31,5 @@ def suite_description(nodes, params_name):
         [DeclareLaunchArgument('params_file', default_value=default,
                                description='ROS 2 params file of the suite')] +
         [Node(package='rrr_redundancy', executable=name, name=name, output='screen',
-              parameters=[params]) for name in nodes])
+              parameters=[params], remappings=REMAPS.get(name, []) if direct else [])
+         for name in nodes])

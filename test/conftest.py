@@ -46,27 +46,27 @@ def process_group(tmp_path_factory):
         group.stop()
 
 
-def mock_params(traj, rate_hz=250.0):
-    """Return the mock driver's parameters: at the first vertex of ``traj``, ``rate_hz``."""
+def mock_params(traj, **more):
+    """Return the mock driver's parameters: at the first vertex of ``traj``, and ``more``."""
     v0 = traj.vertices[0]
-    return {'initial_pose': [float(v0[0]), float(v0[1]), 0.0], 'rate_hz': rate_hz}
+    return {'initial_pose': [float(v0[0]), float(v0[1]), 0.0], **more}
 
 
-def start_suite(group, duration, rate_hz, manager=None, mock_rate_hz=250.0):
+def start_suite(group, duration, manager=None, mock=None, kinematics=None):
     """
     Start the four nodes on t_I as processes of ``group``; return the trajectory.
 
-    The mock driver starts at t_I's first vertex; ``manager`` adds parameters of the
-    redundancy manager (strategy discrete by default).
+    The mock driver starts at t_I's first vertex; ``manager``, ``mock`` and ``kinematics``
+    add parameters of those nodes (the manager's strategy is discrete by default).
     """
     from rrr_redundancy.config import config_file
     from rrr_redundancy.trajectories import load_trajectories
     traj = load_trajectories(config_file('trajectories.yaml'), phi=0.0,
                              duration=duration)['t_I']
-    group.start('mock_driver', mock_params(traj, mock_rate_hz))
-    group.start('kinematics')
+    group.start('mock_driver', mock_params(traj, **(mock or {})))
+    group.start('kinematics', kinematics or {})
     group.start('redundancy_manager', {'strategy': 'discrete', **(manager or {})})
-    group.start('trajectory_planner', {'duration': duration, 'rate_hz': rate_hz})
+    group.start('trajectory_planner', {'duration': duration})
     return traj
 
 

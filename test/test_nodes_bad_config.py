@@ -3,7 +3,7 @@ Bad configuration, parameters and commands, sent from another process (this one)
 
 The whole suite runs (planner, manager, kinematics, mock driver, each its own process). Each
 case: the reason in the parameter or service response, the node keeps running, and the
-/actuator_setpoints stream recorded over the whole module passes the audit.
+actuator trajectory in effect during the last run passes the audit, sample by sample.
 """
 
 import math
@@ -14,7 +14,6 @@ from conftest import close_session, make_session, start_suite
 import pytest
 
 DURATION = 0.6
-RATE_HZ = 200.0
 BAD_TRAJECTORIES = {
     'missing_key': ('trajectories:\n  t_I:\n    phi: 0.0\n', 'missing key'),
     'wrong_type': ('trajectories:\n  t_I:\n    vertices: "three corners"\n', 'vertices'),
@@ -30,9 +29,10 @@ BAD_TRAJECTORIES = {
 @pytest.fixture(scope='module')
 def suite(ros_context, process_group):
     """Start the four nodes; yield the session (recording commands all along)."""
-    start_suite(process_group, DURATION, RATE_HZ)
+    traj = start_suite(process_group, DURATION)
     session = make_session(ros_context, process_group, name='bad_config_monitor',
                            record_commands=True)
+    session.traj = traj
     try:
         session.wait_ready(timeout=30.0)
         yield session
@@ -56,8 +56,8 @@ def test_bad_trajectory_file_is_refused(suite, tmp_path, case):
 
 
 @pytest.mark.parametrize('node, values, words', [
-    ('trajectory_planner', {'rate_hz': 'fast'}, 'type'),
-    ('trajectory_planner', {'rate_hz': 1e6}, 'rate_hz'),
+    ('trajectory_planner', {'publish_rate_hz': 'fast'}, 'type'),
+    ('trajectory_planner', {'publish_rate_hz': 1e6}, 'publish_rate_hz'),
     ('trajectory_planner', {'phi': math.nan}, 'phi'),
     ('kinematics', {'det_hard': -1.0}, 'det_hard'),
     ('kinematics', {'v_max': [1.0, 2.0, 3.0]}, 'v_max'),
@@ -114,7 +114,7 @@ def test_commands_during_a_run(suite):
     assert answers['resume'][0] and not answers['resume_again'][0]
     assert 'not held' in answers['resume_again'][1]
     mech = Mechanism.from_yaml(config_file('mechanism.yaml'))
-    summary = analyze(rec, mech, DeltaActuator.for_mechanism(mech))
+    summary = analyze(rec, mech, DeltaActuator.for_mechanism(mech), session.traj.vertex_times)
     assert summary.completed
     for w in summary.windows:
         assert w.pose_spread <= 1e-9 and w.within_limits and w.settled_at_start, w
@@ -126,9 +126,10 @@ def test_nothing_unsafe_was_commanded(suite):
     from rrr_redundancy.mechanism import Mechanism
     from rrr_redundancy.runtime.audit import audit_commands
     session = suite
-    cmds = list(session.mon.rec.commands)
-    assert len(cmds) > 50
-    poses = {s[0]: s[1:] for s in session.mon.rec.setpoints}
+    rec = session.mon.rec                         # the last run, rebuilt as in effect
+    cmds = [(int(t), *q) for t, q in zip(rec.commands.t_ns, rec.commands.values)]
+    assert len(cmds) > 500
+    poses = {int(t): tuple(v[:3]) for t, v in zip(rec.task.t_ns, rec.task.values)}
     bad = audit_commands(cmds, Mechanism.from_yaml(config_file('mechanism.yaml')), 2e-3,
                          [(-2 * math.pi, 2 * math.pi)] * 3, [20.0, 20.0, 20.0, 3.0], 5e-3,
                          0.1, poses=poses)
@@ -141,7 +142,7 @@ def test_nothing_unsafe_was_commanded(suite):
     ('kinematics', '[1, 2\n', None, 'mech.yaml'),
     ('redundancy_manager', 'geometry: {}\n', None, 'mech.yaml'),
     ('kinematics', None, 'det_hard:=fast', "expecting type 'DOUBLE'"),
-    ('mock_driver', None, 'rate_hz:=1e9', 'out of range'),
+    ('mock_driver', None, 'update_rate_hz:=1e9', 'out of range'),
     ('trajectory_planner', None, 'trajectory:=t_IV', "no trajectory named ['t_IV']"),
 ])
 def test_bad_start_up_configuration_stops_the_node_with_a_message(tmp_path, node, text,

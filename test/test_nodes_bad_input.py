@@ -1,13 +1,13 @@
 """
-Bad input to kinematics, sent from another process (this one).
+Bad task trajectories to kinematics, sent from another process (this one).
 
-Kinematics and the mock driver run as their own processes. This process plays the planner
-and the manager: it streams a valid pose and delta setpoint pair at 100 Hz (same stamps),
-and injects one bad message at a time. Each time: an ERROR on
-/diagnostics from kinematics whose message names the problem, the stream goes on (valid
-setpoints after the bad one are published), kinematics keeps running, and the whole
-/actuator_setpoints stream passes the audit (finite, in limits, steps within the velocity
-limits, IK of a reachable pose with |det A| above the hard limit).
+Kinematics and the mock driver run as their own processes. This process plays the manager:
+every 100 ms it publishes a valid /task_trajectory (the start pose, delta 0, 200 samples
+from 40 ms ahead), and it injects one bad trajectory at a time, as bytes when the defect
+cannot be built as a message. Each time: an ERROR on /diagnostics from kinematics whose
+message names the problem, kinematics keeps running, and valid actuator trajectories follow
+the bad one. At the end every actuator sample in effect is the inverse kinematics of the
+valid pose: nothing injected got through.
 """
 
 import math
@@ -18,7 +18,8 @@ import pytest
 
 DET_HARD = 2e-3
 ERROR = b'\x02'             # diagnostic_msgs/DiagnosticStatus.ERROR
-V_MAX = [20.0, 20.0, 20.0, 3.0]
+MS = 1_000_000
+TASK = ('x', 'y', 'phi', 'delta')
 
 
 def _mechanism():
@@ -47,27 +48,24 @@ def _near_singular(mech, delta=0.0):
 
 
 class Feeder:
-    """Stream valid pose + delta setpoints from the test process at 100 Hz."""
+    """Publish a valid task trajectory at the start pose every 100 ms (the manager's part)."""
 
-    def __init__(self, node, pose, delta=0.0):
-        from geometry_msgs.msg import PoseStamped
-        from sensor_msgs.msg import JointState
+    def __init__(self, node, pose):
+        from trajectory_msgs.msg import JointTrajectory
 
-        from rrr_redundancy.nodes.common import STREAM_QOS
-        self.node, self.pose, self.delta = node, pose, delta
-        self.pose_pub = node.create_publisher(PoseStamped, '/ee_pose_setpoint', STREAM_QOS)
-        self.delta_pub = node.create_publisher(JointState, '/delta_setpoint', STREAM_QOS)
-        self.sent = {}                       # stamp -> valid pose
-        self.last_stamp = 0
-        self.timer = node.create_timer(0.01, self.tick)
+        from rrr_redundancy.nodes.common import TRAJECTORY_QOS
+        self.node, self.pose = node, pose
+        self.pub = node.create_publisher(JointTrajectory, '/task_trajectory', TRAJECTORY_QOS)
+        self.timer = node.create_timer(0.1, self.tick)
+
+    def samples(self, n=200):
+        now = self.node.get_clock().now().nanoseconds
+        t = (now + 40 * MS) // MS * MS + MS * np.arange(n, dtype=np.int64)
+        return t, np.tile([*self.pose, 0.0], (n, 1))
 
     def tick(self):
-        from rrr_redundancy.runtime.messages import joint_state, pose_stamped
-        stamp = self.node.get_clock().now().nanoseconds
-        self.last_stamp = stamp
-        self.sent[stamp] = self.pose
-        self.pose_pub.publish(pose_stamped(self.pose, stamp))
-        self.delta_pub.publish(joint_state(('delta',), [self.delta], [0.0], stamp))
+        from rrr_redundancy.runtime.messages import trajectory_bytes
+        self.pub.publish(trajectory_bytes(TASK, *self.samples()))
 
 
 @pytest.fixture(scope='module')
@@ -76,7 +74,7 @@ def rig(ros_context, process_group):
     from diagnostic_msgs.msg import DiagnosticArray
     start, _ = _start_pose()
     g = process_group
-    g.start('mock_driver', {'initial_pose': list(start), 'rate_hz': 200.0})
+    g.start('mock_driver', {'initial_pose': list(start)})
     g.start('kinematics', {'det_hard': DET_HARD})
     session = make_session(ros_context, g, name='bad_input_monitor', record_measured=False,
                            record_commands=True)
@@ -88,89 +86,109 @@ def rig(ros_context, process_group):
     feeder = Feeder(session.mon, start)
     session.mon.recording = True
     try:
-        session.spin_until(lambda: len(session.mon.rec.commands) >= 20, 30.0,
-                           'actuator setpoints from the valid stream')
+        session.spin_until(lambda: len(session.mon.rec.arrivals.get('actuator', [])) >= 3,
+                           30.0, 'actuator trajectories from the valid stream')
         yield session, feeder, diags
     finally:
         close_session(session)
 
 
-def _publish_pose(feeder, pose, stamp=None, frame='base', z=0.0, quat=None):
-    from rrr_redundancy.runtime.messages import pose_stamped
-    msg = pose_stamped((0.0, 0.0, 0.0), feeder.node.get_clock().now().nanoseconds
-                       if stamp is None else stamp)
-    msg.header.frame_id = frame
-    msg.pose.position.x, msg.pose.position.y = pose[0], pose[1]
-    msg.pose.position.z = z
-    if quat is None:
-        msg.pose.orientation.z, msg.pose.orientation.w = math.sin(pose[2] / 2), \
-            math.cos(pose[2] / 2)
-    else:
-        (msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z,
-         msg.pose.orientation.w) = quat
-    feeder.pose_pub.publish(msg)
+def _with(feeder, change, names=TASK, cut=None):
+    """Publish a valid trajectory changed by ``change(t, v) -> (t, v, bytes or None)``."""
+    from rrr_redundancy.runtime.messages import trajectory_bytes
+    t, v = feeder.samples()
+    data = None
+    if change is not None:
+        t, v, data = change(t, v)
+    if data is None:
+        data = trajectory_bytes(names, t, v)
+    feeder.pub.publish(data if cut is None else data[:cut])
 
 
-def _publish_delta(feeder, value, name='delta'):
-    from rrr_redundancy.runtime.messages import joint_state
-    feeder.delta_pub.publish(joint_state((name,), [value], [0.0], feeder.last_stamp))
+def _set(i, j, value):
+    def change(t, v):
+        v = v.copy()
+        v[i, j] = value
+        return t, v, None
+    return change
+
+
+def _pose_at(i, pose):
+    def change(t, v):
+        v = v.copy()
+        v[i:, :3] = pose
+        return t, v, None
+    return change
+
+
+def _times(t, v):
+    t = t.copy()
+    t[50] = t[49]
+    return t, v, None
+
+
+def _old(t, v):
+    return t - 2_000_000_000, v, None
+
+
+def _ragged(t, v):
+    from rclpy.serialization import serialize_message
+    from rrr_redundancy.runtime.messages import joint_trajectory
+    msg = joint_trajectory(TASK, t, v)
+    msg.points[7].positions = [0.5, 0.3]
+    return t, v, serialize_message(msg)
+
+
+CASES = {
+    'nan_pose': (['points[10].positions', 'not finite'], lambda f, m: _with(
+        f, _set(10, 0, math.nan))),
+    'outside_workspace': (['unreachable'], lambda f, m: _with(f, _pose_at(10, (1.6, 0.3, 0.0)))),
+    'near_type_2': (['det A', 'hard limit'], lambda f, m: _with(f, _pose_at(
+        10, _near_singular(m)))),
+    'jump': (['velocity'], lambda f, m: _with(f, _pose_at(10, _start_pose()[1]))),
+    'delta_outside_stroke': (['outside the stroke'], lambda f, m: _with(f, _set(10, 3, 1.0))),
+    'delta_nan': (['points[10].positions', 'not finite'], lambda f, m: _with(
+        f, _set(10, 3, math.nan))),
+    'no_delta': (['lack', 'delta'], lambda f, m: _with(
+        f, None, names=('x', 'y', 'phi', 'delta_1'))),
+    'times_not_increasing': (['is not after'], lambda f, m: _with(f, _times)),
+    'in_the_past': (['too soon to be sent'], lambda f, m: _with(f, _old)),
+    'ragged_points': (['points[7].positions has 2 values'], lambda f, m: _with(f, _ragged)),
+    'not_cdr': (['not little-endian CDR'], lambda f, m: f.pub.publish(b'\x01\x02\x03\x04xy')),
+    'cut_short': (['points has 200 entries for'], lambda f, m: _with(f, None, cut=200)),
+}
 
 
 def _expect_error(session, diags, words, inject):
-    """Inject, then wait for a kinematics ERROR naming ``words`` and for the stream to go on."""
-    n_diag, n_cmd = len(diags), len(session.mon.rec.commands)
+    """Inject, then wait for a kinematics ERROR naming ``words`` and valid trajectories."""
+    n_diag = len(diags)
+    arrivals = session.mon.rec.arrivals.setdefault('actuator', [])
     t0 = session.mon.get_clock().now().nanoseconds
     inject()
     session.spin_until(lambda: any(level == ERROR and all(w in msg for w in words)
                                    for _, level, msg in diags[n_diag:]), 5.0,
                        f'an ERROR naming {words}')
-    session.spin_until(lambda: any(c[0] > t0 + 50_000_000
-                                   for c in session.mon.rec.commands[n_cmd:]), 5.0,
-                       'valid setpoints after the bad one')
+    session.spin_until(lambda: any(a[0] > t0 + 150 * MS for a in arrivals), 5.0,
+                       'valid trajectories after the bad one')
     session.check()
-
-
-CASES = {
-    'nan_pose': (['non-finite'], lambda f, m: _publish_pose(f, (math.nan, 0.3, 0.0))),
-    'inf_orientation': (['non-finite'], lambda f, m: _publish_pose(
-        f, (0.5, 0.3, 0.0), quat=(0.0, 0.0, math.inf, 1.0))),
-    'outside_workspace': (['unreachable'], lambda f, m: _publish_pose(f, (1.6, 0.3, 0.0))),
-    'near_type_2': (['det A', 'hard limit'], lambda f, m: _publish_pose(f, _near_singular(m))),
-    'jump': (['step of actuator'], lambda f, m: _publish_pose(f, _start_pose()[1])),
-    'wrong_frame': (["frame_id 'map'"], lambda f, m: _publish_pose(f, f.pose, frame='map')),
-    'not_planar': (['planar'], lambda f, m: _publish_pose(f, f.pose, z=0.05)),
-    'tilted': (['rotation about z'], lambda f, m: _publish_pose(
-        f, f.pose, quat=(0.1, 0.0, 0.0, math.sqrt(0.99)))),
-    'stale_stamp': (['not newer'], lambda f, m: _publish_pose(
-        f, f.pose, stamp=f.last_stamp - 5_000_000)),
-    'future_stamp': (['from now'], lambda f, m: _publish_pose(
-        f, f.pose, stamp=f.node.get_clock().now().nanoseconds + 2_000_000_000)),
-    'delta_outside_stroke': (['/delta_setpoint', 'outside the stroke'],
-                             lambda f, m: _publish_delta(f, 1.0)),
-    'delta_nan': (['/delta_setpoint', 'non-finite'], lambda f, m: _publish_delta(f, math.nan)),
-    'delta_unnamed': (['without "delta"'], lambda f, m: _publish_delta(f, 0.0, 'theta_1')),
-}
 
 
 @pytest.mark.parametrize('case', list(CASES))
 def test_bad_input_is_refused_with_a_reason(rig, case):
     session, feeder, diags = rig
     words, inject = CASES[case]
-    mech = _mechanism()
-    _expect_error(session, diags, words, lambda: inject(feeder, mech))
+    _expect_error(session, diags, words, lambda: inject(feeder, _mechanism()))
 
 
-def test_nothing_unsafe_was_commanded(rig):
-    """After all the cases: every actuator setpoint passes the audit; kinematics is alive."""
-    from rrr_redundancy.runtime.audit import audit_commands
+def test_nothing_injected_got_through(rig):
+    """After all the cases: every actuator sample in effect is the IK of the valid pose."""
     session, feeder, _ = rig
     session.spin_for(0.3)
-    cmds = list(session.mon.rec.commands)
-    assert len(cmds) > 100
+    t, q = session.mon.rec.commands.t_ns, session.mon.rec.commands.values
+    assert len(t) > 1000
     mech = _mechanism()
-    bad = audit_commands(cmds, mech, DET_HARD, [(-2 * math.pi, 2 * math.pi)] * 3, V_MAX,
-                         5e-3, 0.1, poses=feeder.sent)
-    assert bad == []
-    # every command is the valid pose (none of the injected ones got through)
-    assert all(c[0] in feeder.sent for c in cmds)
+    theta, ok = mech.inverse_kinematics(feeder.pose, 0.0)
+    assert ok.all()
+    d = np.abs(np.remainder(q[:, :3] - theta + math.pi, 2 * math.pi) - math.pi)
+    assert d.max() <= 1e-9 and np.all(q[:, 3] == 0.0)
     session.check()

@@ -1,12 +1,13 @@
 """
-Faults of the node suite: processes killed and restarted, stuck actuator, lost commands.
+Faults of the node suite: processes killed, restarted and stopped, stuck actuator, lost commands.
 
-Processes are killed with SIGKILL and restarted; the delta actuator sticks; commands are
-dropped and delayed. Every node is its own process; each test starts its own suite.
+Processes are killed with SIGKILL and restarted; the delta actuator sticks; trajectories are
+dropped and delayed at the mock. Every node is its own process; each test starts its own
+suite.
 
-Each test audits the whole /actuator_setpoints stream it recorded (nothing unsafe commanded)
-and checks that nothing moves while the suite is in fault, until the explicit restart
-(``/redundancy_manager/reset``), after which the run completes.
+Each test audits the actuator trajectory in effect that it recorded, sample by sample
+(nothing unsafe commanded), and checks that nothing moves while the suite is in fault, until
+the explicit restart (``/redundancy_manager/reset``), after which the run completes.
 """
 
 import math
@@ -18,9 +19,8 @@ import numpy as np
 import pytest
 
 DURATION = 1.5
-RATE_HZ = 200.0
-MOCK_RATE_HZ = 250.0
 V_MAX = [20.0, 20.0, 20.0, 3.0]
+MS = 1_000_000
 MANAGER = {'settle_timeout': 1.0}
 
 
@@ -29,7 +29,7 @@ def _mock_params():
     from rrr_redundancy.trajectories import load_trajectories
     traj = load_trajectories(config_file('trajectories.yaml'), phi=0.0,
                              duration=DURATION)['t_I']
-    return mock_params(traj, MOCK_RATE_HZ)
+    return mock_params(traj)
 
 
 @pytest.fixture
@@ -39,7 +39,7 @@ def suite(ros_context, tmp_path):
     group = ProcessGroup(log_dir=str(tmp_path / 'logs'))
     session = None
     try:
-        start_suite(group, DURATION, RATE_HZ, MANAGER, MOCK_RATE_HZ)
+        start_suite(group, DURATION, MANAGER)
         session = make_session(ros_context, group, name='fault_monitor',
                                record_commands=True)
         session.wait_ready(timeout=30.0)
@@ -76,14 +76,19 @@ def _manager(session):
 
 
 def _audit(session):
+    """
+    Audit the actuator samples in effect (finite, limits, steps, |det A| of their pose).
+
+    Their pose is found by forward kinematics: a smooth stop re-times the path already
+    sent, so a sample of it is not the inverse kinematics of the task pose of its time.
+    """
     from rrr_redundancy.config import config_file
     from rrr_redundancy.mechanism import Mechanism
     from rrr_redundancy.runtime.audit import audit_commands
     rec = session.mon.rec
-    poses = {s[0]: s[1:] for s in rec.setpoints}
-    return audit_commands(list(rec.commands), Mechanism.from_yaml(config_file(
-        'mechanism.yaml')), 2e-3, [(-2 * math.pi, 2 * math.pi)] * 3, V_MAX, 5e-3, 0.1,
-        poses=poses)
+    cmds = [(int(t), *q) for t, q in zip(rec.commands.t_ns, rec.commands.values)]
+    return audit_commands(cmds, Mechanism.from_yaml(config_file('mechanism.yaml')), 2e-3,
+                          [(-2 * math.pi, 2 * math.pi)] * 3, V_MAX, 5e-3, 0.1)
 
 
 def _finish_after_reset(session, group):
@@ -104,10 +109,17 @@ def _finish_after_reset(session, group):
     assert not _manager(session).startswith('fault'), _manager(session)
 
 
-def _still(rec_list, since_ns, tol=1e-12):
+def _still(rec_list, since_ns):
     """Return the largest change of the recorded vectors after ``since_ns``."""
     xs = np.array([x[1:] for x in rec_list if x[0] >= since_ns])
     return 0.0 if len(xs) < 2 else float(np.max(np.abs(xs - xs[0])))
+
+
+def _still_tl(timeline, since_ns):
+    """Return the largest change of a timeline's samples from ``since_ns`` on."""
+    t, v = timeline.t_ns, timeline.values
+    v = v[t >= since_ns]
+    return 0.0 if len(v) < 2 else float(np.max(np.abs(v - v[0])))
 
 
 def test_mock_driver_killed_mid_trajectory(suite):
@@ -124,45 +136,43 @@ def test_mock_driver_killed_mid_trajectory(suite):
     held_state = session.mon.planner_state
     session.spin_until(lambda: 'no /joint_states' in session.diagnostics('kinematics').get(
         '_message', ''), 3.0, 'the kinematics watchdog')
-    session.spin_for(0.5)
-    last = max(c[0] for c in session.mon.rec.commands)
-    assert last < t_kill + 1_300_000_000                    # kinematics holds
+    # what the actuators are told: at rest within the watchdog, the hold ramp and a stop ramp
+    assert _still_tl(session.mon.rec.commands, t_kill + 1_300 * MS) <= 1e-12
+    held = session.mon.rec.commands.values[-1]
     group.start('mock_driver', _mock_params())             # the driver is back
     t_back = _now(session)
-    session.spin_until(lambda: any(p[0] > t_back for p in session.mon.rec.positions), 20.0,
-                       'joint states again')
-    # the new mock starts at its initial pose and takes the first command it receives as
-    # where the robot stands (start_at_first_command); from then on nothing may move
-    held = np.array(session.mon.rec.commands[-1][1:])
 
     def at_held():
-        p = session.mon.rec.positions[-1]
-        return p[0] > t_back and np.max(np.abs(np.array(p[1:]) - held)) < 1e-3
+        p = session.mon.rec.positions
+        return p and p[-1][0] > t_back and np.max(np.abs(np.array(p[-1][1:]) - held)) < 1e-3
+    # the new mock starts at its initial pose; kinematics sends the trajectory in effect
+    # again to a controller back from silence, and the mock takes its first point as where
+    # the robot stands (start_at_first_command); from then on nothing may move
     session.spin_until(at_held, 20.0, 'the new driver at the held setpoint')
     t_up = session.mon.rec.positions[-1][0]
     session.spin_for(1.5)
     assert session.mon.planner_state == held_state
     assert _manager(session).startswith('fault')
-    after = [c for c in session.mon.rec.commands if c[0] > t_back]
-    assert after, 'kinematics forwards the held setpoint again'
-    assert _still(after, t_back) <= 1e-12                  # nothing moves
+    assert _still_tl(session.mon.rec.commands, t_back) <= 1e-12        # nothing moves
     assert _still(session.mon.rec.positions, t_up) <= 1e-12
     _finish_after_reset(session, group)
     assert _audit(session) == []
 
 
-def test_planner_killed_kinematics_keeps_the_last_setpoint(suite):
+def test_planner_killed_kinematics_stops_on_its_path(suite):
     session, group = suite
     _start_and_wait_for(session, 'running 1')
     group.kill('trajectory_planner')
     t_kill = _now(session)
-    session.spin_until(lambda: _manager(session).startswith('fault no the planner clock'),
+    session.spin_until(lambda: _manager(session).startswith('fault no planner trajectory'),
                        3.0, 'the manager fault')
-    session.spin_until(lambda: 'no /ee_pose_setpoint' in session.diagnostics(
-        'kinematics').get('_message', ''), 3.0, 'kinematics reporting the silent planner')
     session.spin_for(0.5)
-    assert max(c[0] for c in session.mon.rec.commands) <= t_kill   # nothing extrapolated
-    assert _still(session.mon.rec.positions, t_kill + 200_000_000) <= 1e-12
+    # the actuators come to rest on the path already sent (nothing extrapolated beyond it):
+    # at its end, or on a smooth stop when it would have ended in motion
+    rec = session.mon.rec
+    assert rec.commands.end_ns() <= t_kill + 500 * MS
+    assert _still_tl(rec.commands, rec.commands.end_ns() - MS) <= 1e-12
+    assert _still(rec.positions, rec.commands.end_ns() + 50 * MS) <= 1e-12
     assert _audit(session) == []
 
 
@@ -171,8 +181,6 @@ def test_stuck_delta_times_out_and_holds(suite):
     res = session.set_parameters('mock_driver', {'fault_stuck_joint': 'delta'})
     assert res == [(True, '')]
     _start_and_wait_for(session, 'waiting_at_vertex 0')
-    # at vertex 0, or at vertex 1 if the driver got its first command (where it starts)
-    # only during the vertex-0 move
     session.spin_until(lambda: 'did not settle' in _manager(session), 10.0, 'the timeout')
     t0 = _now(session)
     k = re.search(r'at vertex (\d+)', _manager(session)).group(1)
@@ -180,7 +188,7 @@ def test_stuck_delta_times_out_and_holds(suite):
         f'waiting_at_vertex {k}'), 2.0, 'the planner still waiting')
     session.spin_for(1.0)
     assert session.mon.planner_state.startswith(f'waiting_at_vertex {k}')
-    assert _still(session.mon.rec.setpoints, t0) <= 1e-9      # the end-effector stays held
+    assert _still_tl(session.mon.rec.poses, t0) <= 1e-12      # the end-effector stays held
     assert session.set_parameters('mock_driver', {'fault_stuck_joint': ''}) == [(True, '')]
     _finish_after_reset(session, group)
     assert _audit(session) == []
@@ -188,26 +196,26 @@ def test_stuck_delta_times_out_and_holds(suite):
 
 @pytest.mark.parametrize('fault', [{'fault_drop_commands': True},
                                    {'fault_command_delay': 0.05}])
-def test_dropped_or_delayed_commands_make_no_jump(suite, fault):
+def test_dropped_or_delayed_trajectories_make_no_jump(suite, fault):
     from rrr_redundancy.runtime.mock import RESOLUTION
     session, group = suite
-    # a first run: the mock driver puts its actuators at the first command it receives (a
-    # documented start-up teleport, not a motion); on a loaded machine that first command
-    # can come after the vertex-0 reconfiguration, and the teleport is not what this checks
-    _start_and_wait_for(session, 'done')
     _start_and_wait_for(session, 'running 1')
     assert session.set_parameters('mock_driver', fault) == [(True, '')]
     session.spin_for(0.2)
     off = {k: (False if isinstance(v, bool) else 0.0) for k, v in fault.items()}
     assert session.set_parameters('mock_driver', off) == [(True, '')]
-    session.spin_until(lambda: session.mon.planner_state == 'done', 30.0, 'the end')
+    session.spin_until(lambda: session.mon.planner_state == 'done' or
+                       _manager(session).startswith('fault'), 30.0, 'the end')
     session.spin_for(0.3)
     pos = np.array(session.mon.rec.positions)
+    dt = np.diff(pos[:, 0]) * 1e-9
     step = np.abs(np.diff(pos[:, 1:], axis=0))
-    # per simulation tick (the mock's nominal period): at most v_max, plus the quantization
-    allowed = np.asarray(V_MAX) / MOCK_RATE_HZ * 1.001 + np.asarray(RESOLUTION) + 1e-12
+    # between two measurements: at most v_max, plus the quantization
+    allowed = np.outer(dt, V_MAX) * 1.001 + np.asarray(RESOLUTION) + 1e-12
     assert np.all(step <= allowed), np.max(step - allowed, axis=0)
     assert _audit(session) == []
+    if _manager(session).startswith('fault'):      # the delta lost during the drop
+        _finish_after_reset(session, group)
 
 
 def test_manager_restarted_mid_run(suite):
@@ -225,7 +233,7 @@ def test_manager_restarted_mid_run(suite):
     t0 = _now(session)
     session.spin_for(0.5)
     assert session.mon.planner_state in stopped, group.tail(15)
-    assert _still(session.mon.rec.setpoints, t0) <= 1e-12
+    assert _still_tl(session.mon.rec.poses, t0) <= 1e-12
     _finish_after_reset(session, group)
     assert _audit(session) == []
 

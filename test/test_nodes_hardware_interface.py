@@ -1,36 +1,59 @@
-"""hardware_interface as its own process: enable gate, joint order, limits, command watchdog."""
+"""
+hardware_interface as its own process, towards a JTC and a forward_command_controller.
 
-import time
+The enable gate, the joint map, the checks, the state watchdog and the smooth stop.
+
+This process plays kinematics (/actuator_trajectory), the joint_state_broadcaster
+(/joint_states, the hardware's names) and the controllers. Every wait is on an event (a
+message, or a counter in the node's diagnostics), bounded.
+"""
 
 from conftest import close_session, make_session
+import numpy as np
 import pytest
 
-JOINTS = ['delta', 'theta_1', 'theta_2', 'theta_3']      # the controller's order (reordered)
+JOINTS = ['j_delta', 'j_1', 'j_2', 'j_3']                 # the controller's names and order
+SOURCES = ['delta', 'theta_1', 'theta_2', 'theta_3']      # their /actuator_trajectory names
+SUITE = ('theta_1', 'theta_2', 'theta_3', 'delta')
+Q0 = np.array([0.1, 0.2, 0.3, 0.01])                      # suite order
+MS = 1_000_000
 
 
 @pytest.fixture(scope='module')
 def bridge(ros_context, process_group):
-    """Start hardware_interface; yield (session, publishers, received commands)."""
+    """Start hardware_interface (JTC and FCC); yield (session, publishers, received)."""
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
     from std_srvs.srv import SetBool
+    from trajectory_msgs.msg import JointTrajectory
 
-    from rrr_redundancy.nodes.common import STREAM_QOS
+    from rrr_redundancy.nodes.common import STREAM_QOS, TRAJECTORY_QOS
+    from rrr_redundancy.runtime.messages import as_arrays
+    common = {'joints': JOINTS, 'trajectory_names': SOURCES, 'state_timeout': 0.5}
+    process_group.start('hardware_interface', {'controller': 'test_jtc', **common})
     process_group.start('hardware_interface', {
-        'controller': 'test_controller', 'joints': JOINTS, 'setpoint_names': JOINTS,
-        'command_timeout': 0.3, 'state_timeout': 2.0})
+        'controller_type': 'forward_command_controller', 'controller': 'test_fcc',
+        'rate_hz': 200.0, **common}, extra=('-r', '__node:=hardware_interface_fcc'),
+        name='hardware_interface_fcc')
     session = make_session(ros_context, process_group)
     node = session.mon
-    got = []
-    node.create_subscription(Float64MultiArray, '/test_controller/commands',
-                             lambda m: got.append(list(m.data)), 10)
+    got = {'jtc': [], 'fcc': []}
+    node.create_subscription(JointTrajectory, '/test_jtc/joint_trajectory',
+                             lambda m: got['jtc'].append(as_arrays(m)), TRAJECTORY_QOS,
+                             raw=True)
+    node.create_subscription(Float64MultiArray, '/test_fcc/commands',
+                             lambda m: got['fcc'].append(list(m.data)), 100)
     pubs = {'state': node.create_publisher(JointState, '/joint_states', STREAM_QOS),
-            'cmd': node.create_publisher(JointState, '/actuator_setpoints', STREAM_QOS),
-            'enable': node.create_client(SetBool, '/hardware_interface/enable')}
+            'traj': node.create_publisher(JointTrajectory, '/actuator_trajectory',
+                                          TRAJECTORY_QOS),
+            'enable': node.create_client(SetBool, '/hardware_interface/enable'),
+            'enable_fcc': node.create_client(SetBool, '/hardware_interface_fcc/enable')}
+    pubs['timer'] = node.create_timer(0.01, lambda: _state(pubs, Q0) if pubs.get('live', True)
+                                      else None)
     try:
         session.spin_until(lambda: pubs['enable'].service_is_ready() and
-                           pubs['cmd'].get_subscription_count() > 0 and
-                           pubs['state'].get_subscription_count() > 0, 30.0,
+                           pubs['enable_fcc'].service_is_ready() and
+                           pubs['traj'].get_subscription_count() >= 2, 30.0,
                            'hardware_interface')
         yield session, pubs, got
     finally:
@@ -38,70 +61,110 @@ def bridge(ros_context, process_group):
 
 
 def _state(pubs, q):
+    """Publish joint states by the hardware's names, in another order, with an extra joint."""
     from rrr_redundancy.runtime.messages import joint_state
-    pubs['state'].publish(joint_state(['theta_1', 'theta_2', 'theta_3', 'delta'], q))
+    by_name = dict(zip(SUITE, q))
+    names = ['j_3', 'j_1', 'passive', 'j_delta', 'j_2']
+    vals = [by_name[SOURCES[JOINTS.index(n)]] if n in JOINTS else 0.0 for n in names]
+    pubs['state'].publish(joint_state(names, vals))
 
 
-def _cmd(pubs, q, stamp_ns):
-    from rrr_redundancy.runtime.messages import joint_state
-    pubs['cmd'].publish(joint_state(['theta_1', 'theta_2', 'theta_3', 'delta'], q,
-                                    stamp_ns=stamp_ns))
+def _send(session, pubs, t0_ns, q0=Q0, rate=(1.0, 0.0, 0.0, 0.1), n=100):
+    """Publish a ramp as kinematics would (suite names); return its times and positions."""
+    from rrr_redundancy.runtime.messages import trajectory_bytes
+    t = t0_ns + MS * np.arange(n, dtype=np.int64)
+    q = q0 + np.outer((t - t0_ns) * 1e-9, rate)
+    pubs['traj'].publish(trajectory_bytes(SUITE, t, q, np.tile(rate, (n, 1))))
+    return t, q
 
 
-def _enable(session, pubs, flag):
+def _now(session):
+    return session.mon.get_clock().now().nanoseconds
+
+
+def _enable(session, client, flag=True):
     from std_srvs.srv import SetBool
-    res = session.call(pubs['enable'], SetBool.Request(data=flag), 10.0, 'enable')
+    res = session.call(client, SetBool.Request(data=flag), 10.0, 'enable')
     return res.success, res.message
 
 
-def _quiet(session, got, quiet=0.3, timeout=5.0):
-    """Spin until no command arrived for ``quiet`` seconds (a backlog has drained)."""
-    deadline = time.monotonic() + timeout
-    n, since = len(got), time.monotonic()
-    while time.monotonic() < deadline and time.monotonic() - since < quiet:
-        session.spin_for(0.02)
-        if len(got) != n:
-            n, since = len(got), time.monotonic()
+def _diag_after(session, name, key, value_pred, what):
+    session.mon.diagnostics.pop(name, None)
+    session.spin_until(lambda: value_pred(session.diagnostics(name).get(key, '')), 5.0, what)
 
 
-def test_gate_order_and_watchdog(bridge):
+def test_nothing_goes_until_enabled(bridge):
     session, pubs, got = bridge
-    q = [0.1, 0.2, 0.3, 0.01]
-    for _ in range(20):                      # disabled: nothing forwarded
-        _state(pubs, q)
-        _cmd(pubs, q, time.time_ns())
-        session.spin_for(0.01)
-    assert got == []
-    _state(pubs, q)
-    ok, msg = _enable(session, pubs, True)
-    assert ok, msg
-    for i in range(30):
-        _state(pubs, q)
-        q2 = [0.1, 0.2, 0.3, 0.01 + 1e-4 * i]
-        _cmd(pubs, q2, time.time_ns())
-        session.spin_for(0.01)
-    session.spin_until(lambda: len(got) >= 20, 5.0, 'forwarded commands')
-    # reordered: the controller's joint order (delta first)
-    assert got[-1][1:] == [0.1, 0.2, 0.3] and abs(got[-1][0] - 0.01) < 0.01
-    _quiet(session, got)
-    n = len(got)
-    _cmd(pubs, [0.1, 0.2, 0.3, 0.4], time.time_ns())        # a 0.4 m jump: refused
-    session.spin_for(0.1)
-    assert len(got) == n
-    # silence: the command watchdog trips, latches, and nothing more is forwarded
-    deadline = time.monotonic() + 5.0
-    while time.monotonic() < deadline:
-        _state(pubs, q)
-        session.spin_for(0.02)
-        if session.diagnostics('hardware_interface').get('fault', '').startswith('command'):
-            break
-    assert session.diagnostics('hardware_interface').get('fault', '').startswith(
-        'command watchdog'), session.diagnostics('hardware_interface')
-    _quiet(session, got)
-    n = len(got)
-    _cmd(pubs, q, time.time_ns())
-    session.spin_for(0.2)
-    assert len(got) == n
-    _state(pubs, q)
-    ok, msg = _enable(session, pubs, True)       # re-enabling clears the fault
-    assert ok, msg
+    _send(session, pubs, _now(session) + 30 * MS)
+    _diag_after(session, 'hardware_interface', 'refused', lambda v: v not in ('', '0'),
+                'the refusal of a disabled gate')
+    assert session.diagnostics('hardware_interface')['last_refusal'] == 'disabled'
+    assert got['jtc'] == []
+
+
+def test_the_jtc_gets_the_trajectory_in_its_names_and_order(bridge):
+    session, pubs, got = bridge
+    assert _enable(session, pubs['enable']) == (True, 'enabled')
+    t, q = _send(session, pubs, _now(session) + 30 * MS)
+    session.spin_until(lambda: got['jtc'], 5.0, 'the forwarded trajectory')
+    fwd = got['jtc'][-1]
+    assert fwd.joint_names == tuple(JOINTS)
+    assert fwd.stamp_ns == t[0] and np.array_equal(fwd.time_from_start_ns, t - t[0])
+    order = [SUITE.index(s) for s in SOURCES]
+    assert np.array_equal(fwd.positions, q[:, order])
+
+
+def test_a_trajectory_that_does_not_continue_is_refused(bridge):
+    session, pubs, got = bridge
+    _send(session, pubs, _now(session) + 30 * MS, q0=Q0 + [0.3, 0, 0, 0])
+    _diag_after(session, 'hardware_interface', 'last_refusal',
+                lambda v: 'does not continue' in v, 'the refusal of a jump')
+    j = JOINTS.index('j_1')
+    assert all(abs(t.positions[0, j] - (Q0[0] + 0.3)) > 0.1 for t in got['jtc'])
+
+
+def test_a_trajectory_running_out_in_motion_is_stopped_smoothly(bridge):
+    session, pubs, got = bridge
+    # a trajectory that continues the one in effect where it is now, and ends in motion
+    n = len(got['jtc'])
+    now = _now(session)
+    t0 = (now + 20 * MS) // MS * MS
+    fwd = got['jtc'][-1]
+    k = min(int((t0 - fwd.stamp_ns) // MS), fwd.n_points - 1)
+    order = [SOURCES.index(s) for s in SUITE]
+    _send(session, pubs, t0, q0=fwd.positions[k][order], n=60)
+    session.spin_until(lambda: len(got['jtc']) >= n + 2, 5.0, 'the trajectory and its stop')
+    stop = got['jtc'][n + 1]
+    assert np.allclose(stop.velocities[-1], 0.0)
+    assert np.all(np.diff(stop.positions[:, JOINTS.index('j_1')]) >= 0.0)   # its own path
+
+
+def test_the_state_watchdog_disables_until_enabled_again(bridge):
+    session, pubs, got = bridge
+    pubs['live'] = False
+    try:
+        _diag_after(session, 'hardware_interface', 'fault',
+                    lambda v: v.startswith('state watchdog'), 'the state watchdog')
+        n = len(got['jtc'])
+        _send(session, pubs, _now(session) + 30 * MS)
+        _diag_after(session, 'hardware_interface', 'last_refusal',
+                    lambda v: v.startswith('state watchdog'), 'the refusal after the fault')
+        assert len(got['jtc']) == n
+    finally:
+        pubs['live'] = True
+    session.spin_for(0.05)
+    assert _enable(session, pubs['enable']) == (True, 'enabled')
+
+
+def test_a_forward_command_controller_gets_the_samples_in_effect(bridge):
+    session, pubs, got = bridge
+    assert _enable(session, pubs['enable_fcc'])[0]
+    got['fcc'].clear()
+    t, q = _send(session, pubs, _now(session) + 30 * MS, n=300)
+    session.spin_until(lambda: len(got['fcc']) >= 20, 5.0, 'sampled commands')
+    order = [SUITE.index(s) for s in SOURCES]
+    cmds = np.array(got['fcc'])
+    assert cmds.shape[1] == 4
+    # every command is one of the trajectory's samples, in the controller's order
+    expected = q[:, order]
+    assert all(np.min(np.max(np.abs(expected - c), axis=1)) < 1e-12 for c in cmds[-10:])

@@ -32,22 +32,27 @@ def _silent(node, seconds=0.6):
     node.check_manager()
 
 
+def _held(node):
+    """Return whether the planner has a hold commanded (it takes effect a lead later)."""
+    return node.core.held_ahead(node.now_ns())
+
+
 def _silent_at_the_start(node, shown):
     """Start with the manager showing ``shown``; it falls silent, comes back showing it."""
     _heartbeat(node, shown)
-    assert node.core.start()[0]
+    assert node.core.start(node.now_ns())[0]
     _silent(node)
-    assert node.core.held
+    assert _held(node)
     _heartbeat(node, shown)
-    assert node.core.held                          # not executing the run yet: still held
+    assert _held(node)                             # not executing the run yet: still held
 
 
 def test_a_late_manager_that_comes_back_before_seeing_the_start_is_waited_for(planner):
     # the manager was busy (planning) when the run started: it falls silent, comes back
     # still showing the previous run's end, then reconfigures: only then the planner resumes
     _silent_at_the_start(planner, 'done')
-    _heartbeat(planner, 'reconfiguring 0')
-    assert not planner.core.held                   # it executes the run: resumed
+    _heartbeat(planner, 'planning 0')
+    assert not _held(planner)                      # it executes the run: resumed
 
 
 def test_a_manager_back_in_a_fault_is_resumed_only_by_its_reset(planner):
@@ -56,6 +61,6 @@ def test_a_manager_back_in_a_fault_is_resumed_only_by_its_reset(planner):
     _silent_at_the_start(planner, 'idle')
     _heartbeat(planner, 'fault the manager started during a run (planner held 0); reset to '
                         'recover |')
-    assert planner.core.held
+    assert _held(planner)
     _heartbeat(planner, 'reconfiguring 0')         # the reset's move at the held pose
-    assert planner.core.held
+    assert _held(planner)

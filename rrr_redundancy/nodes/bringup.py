@@ -7,7 +7,8 @@ For machines without ``ros2 launch``. Parameters come from the ROS arguments, by
     rrr_bringup [--hardware] [--ros-args --params-file config/mock.yaml -p ...]
 
 ``--hardware`` runs hardware_interface instead of mock_driver (the test bed set-up in one
-process). Then call /trajectory_planner/start (e.g. with rrr-mock-run, or any client).
+process). Without it, the mock's JTC topic is remapped to /actuator_trajectory. Then call
+/trajectory_planner/start (e.g. with rrr-mock-run, or any client).
 """
 
 from __future__ import annotations
@@ -24,6 +25,10 @@ from .redundancy_manager import RedundancyManager
 from .trajectory_planner import TrajectoryPlanner
 from ..config import config_file
 
+#: the JTC topic the mock driver takes (without a hardware_interface in between, remapped
+#: to kinematics' /actuator_trajectory)
+MOCK_JTC_TOPIC = '/joint_trajectory_controller/joint_trajectory'
+
 
 def main(args=None):
     """Run the all-in-one executable."""
@@ -35,6 +40,10 @@ def main(args=None):
         if '--ros-args' not in argv:
             argv.append('--ros-args')
         argv += ['--params-file', str(config_file(name))]
+    if not hardware:                      # the mock's JTC takes kinematics' trajectories
+        if '--ros-args' not in argv:
+            argv.append('--ros-args')
+        argv += ['-r', f'mock_driver:{MOCK_JTC_TOPIC}:=/actuator_trajectory']
     classes = (TrajectoryPlanner, RedundancyManager, Kinematics,
                HardwareInterface if hardware else MockDriver)
     return run(lambda: [cls() for cls in classes], argv)

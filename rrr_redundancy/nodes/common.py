@@ -24,10 +24,15 @@ from ..runtime.messages import status
 
 PACKAGE = 'rrr_redundancy'
 
-#: streams (setpoints, states at the control rate): reliable, volatile
-STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+#: low-rate streams (monitor setpoints, /joint_states): reliable, volatile
+STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
+#: trajectories: the middleware's defaults (reliable, volatile, depth 10), as the
+#: joint_trajectory_controller subscribes (rclcpp::SystemDefaultsQoS)
+TRAJECTORY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                            reliability=ReliabilityPolicy.RELIABLE,
+                            durability=DurabilityPolicy.VOLATILE)
 #: latched: the last message(s) reach late subscribers
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                          reliability=ReliabilityPolicy.RELIABLE,

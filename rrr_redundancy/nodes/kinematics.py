@@ -1,19 +1,18 @@
 """
-kinematics: inverse kinematics of every pose setpoint with the current delta setpoint.
+kinematics: inverse kinematics of every task trajectory, checked sample by sample.
 
-Subscribes /ee_pose_setpoint and /delta_setpoint; publishes /actuator_setpoints (JointState
-theta_1, theta_2, theta_3, delta) after the checks of
-:class:`rrr_redundancy.runtime.gates.IkGate`. A refused setpoint publishes nothing (the
-driver holds the last safe one) and is reported on /diagnostics.
+Subscribes /task_trajectory (trajectory_msgs/JointTrajectory ``x, y, phi, delta`` from the
+redundancy manager) and /joint_states (its watchdog); publishes /actuator_trajectory
+(JointTrajectory ``theta_1..3, delta``: positions, velocities and accelerations on the same
+times) after the checks of :class:`rrr_redundancy.runtime.trajectory_gate.TrajectoryGate`,
+/actuator_setpoints (JointState, the setpoint in effect at ``monitor_rate_hz``, for people
+and tests) and /diagnostics.
 
-Exactly one actuator setpoint per pose setpoint, with its stamp, in stamp order: while the
-manager streams delta (every tick), a pose setpoint waits for the delta setpoint of its
-stamp; otherwise it goes with the latest delta (:class:`rrr_redundancy.runtime.pairing.
-SetpointPairing`); after a lag of the manager, delta catches up along the manager's own
-delta setpoints within the delta velocity limit, from the last setpoint published
-(``delta_behind_*`` on /diagnostics). A delta
-setpoint alone publishes nothing: without pose setpoints (the planner is gone) the driver
-keeps the last setpoint and nothing is extrapolated.
+A refused trajectory is not published; the trajectory in effect is replaced by a smooth stop
+along its own path (``smooth_stop``, over ``stop_ramp_time``) and the refusal is reported.
+The same stop replaces the future when /joint_states falls silent (``state_timeout``) or when
+the trajectory in effect is about to run out without a successor while still moving
+(``starvation_margin``): the actuators never end a trajectory in motion.
 """
 
 from __future__ import annotations
@@ -21,19 +20,23 @@ from __future__ import annotations
 import math
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
 
-from .common import finite_list, ParamNode, run, STREAM_QOS
+from .common import finite_list, ParamNode, run, STREAM_QOS, TRAJECTORY_QOS
 from ..config import config_file
 from ..mechanism import Mechanism
-from ..runtime.gates import IkGate, JOINT_NAMES, Watchdog
-from ..runtime.messages import joint_state, joint_values, planar_checked, to_ns
-from ..runtime.pairing import SetpointPairing
+from ..runtime.messages import joint_state, trajectory_bytes, trajectory_samples
+from ..runtime.planner import grid_ceil
+from ..runtime.sending import Sender
+from ..runtime.trajectory_gate import JOINT_NAMES, smooth_stop, TrajectoryGate
+from ..runtime.watchdog import Watchdog
+
+TASK_NAMES = ('x', 'y', 'phi', 'delta')
 
 
 class Kinematics(ParamNode):
-    """Pose setpoint + delta setpoint -> actuator setpoints, with a safety gate."""
+    """Task trajectories -> actuator trajectories, with a safety gate."""
 
     def __init__(self, **kwargs):
         super().__init__('kinematics', **kwargs)
@@ -48,43 +51,44 @@ class Kinematics(ParamNode):
                         validator=finite_list(3))
         v_max = self.param('v_max', [20.0, 20.0, 20.0, 3.0], 'velocity limits of theta_1..3 '
                            '(rad/s) and delta (m/s)', validator=finite_list(4))
-        slack = self.param('step_slack', 5e-3, 'time (s) added to the stamp difference in '
-                           'the step check (stream jitter)', 0.0, 1.0)
-        max_dt = self.param('max_step_dt', 0.1, 'cap (s) on the stamp difference in the step '
-                            'check: after a gap a far setpoint is refused, not allowed by the '
-                            'gap (the pose stream must be faster than 1 / max_step_dt)',
-                            1e-3, 10.0)
-        self.max_age = self.param('max_stamp_age', 0.5, 'refuse a pose setpoint stamped more '
-                                  'than this (s) in the past or in the future', 1e-3, 60.0)
-        # the backstops: the manager (state_timeout 0.5 s) and the planner (manager_timeout
-        # 0.5 s) hold the motion smoothly (0.2 s ramp) before these trip
+        a_max = self.param('a_max', [2000.0, 2000.0, 2000.0, 20.0], 'acceleration limits of '
+                           'theta_1..3 (rad/s^2) and delta (m/s^2)', validator=finite_list(4))
+        self.lead_ns = int(self.param('lead_time', 0.03, 'a stop replaces the future from '
+                                      'this long after now (s)', 1e-3, 1.0,
+                                      read_only=True) * 1e9)
+        self.min_lead_ns = int(self.param(
+            'min_lead_time', 0.025, 'each trajectory published starts at least this long '
+            'after now (s): its transport to the controller, so that it arrives before its '
+            'first point', 0.0, 0.1) * 1e9)
+        self.stop_ramp = self.param('stop_ramp_time', 0.1, 'ramp (s) of the smooth stop after '
+                                    'a refusal or a watchdog', 0.0, 10.0)
+        self.margin_ns = int(self.param('starvation_margin', 0.08, 'stop when the trajectory '
+                                        'in effect ends within this (s) while moving and no '
+                                        'successor came', 1e-3, 1.0) * 1e9)
         self.state_dog = Watchdog(self.param(
-            'state_timeout', 1.0, 'hold (refuse every setpoint) when /joint_states is silent '
-            'this long (s)', 1e-3, 60.0))
-        self.delta_dog = Watchdog(self.param(
-            'delta_timeout', 1.2, 'hold when /delta_setpoint (the redundancy manager, at '
-            'least every 0.1 s) is silent this long (s)', 1e-3, 60.0))
-        self.pose_dog = Watchdog(0.5)        # reported only: without poses nothing moves
+            'state_timeout', 1.0, 'stop (and refuse every trajectory) when /joint_states is '
+            'silent this long (s)', 1e-3, 60.0))
+        rate = self.param('monitor_rate_hz', 100.0, '/actuator_setpoints rate (Hz)', 1.0,
+                          1000.0, read_only=True)
         self.mech = Mechanism.from_yaml(path)
-        self.gate = IkGate(self.mech, det_hard, list(zip(lo, hi)), v_max, slack, max_dt)
+        self.gate = TrajectoryGate(self.mech, det_hard, list(zip(lo, hi)), v_max, a_max)
+        self.sender = Sender(self.min_lead_ns, int(1e9 / rate))
+        self.traj_pub = self.create_publisher(JointTrajectory, '/actuator_trajectory',
+                                              TRAJECTORY_QOS)
         self.pub = self.create_publisher(JointState, '/actuator_setpoints', STREAM_QOS)
-        self.create_subscription(PoseStamped, '/ee_pose_setpoint', self.on_pose, STREAM_QOS)
-        self.create_subscription(JointState, '/delta_setpoint', self.on_delta, STREAM_QOS)
+        self.create_subscription(JointTrajectory, '/task_trajectory', self.on_task,
+                                 TRAJECTORY_QOS, raw=True)
         self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS)
-        self.pairing = SetpointPairing(int(round(self.param(
-            'delta_wait', 0.05, 'while the manager streams a moving delta, a pose setpoint '
-            'waits up to this long (s) for the delta of its stamp, then goes with the latest',
-            0.0, 1.0,
-            read_only=True) * 1e9)), max_rate=v_max[3], max_dt=max_dt)
         self.last_error_ns = self.last_log_ns = self.last_refusal_ns = 0
         self.log_refused = 0
-        self.received = 0        # pose setpoints
-        self.last_pose_stamp = self.last_published_stamp = 0
-        self.published = 0
-        self.refused = 0
+        self.received = self.published = self.refused = self.stops = 0
+        self.samples_published = 0
         self.last_refusal = ''
+        self.stopped = ''                 # why the trajectory in effect is a stop
         self.last = None
         self.min_det = math.inf
+        self.last_monitor = None
+        self.create_timer(1.0 / rate, self.on_timer)
         self.create_timer(1.0, self.publish_diagnostics)
         self.ready = True
 
@@ -98,118 +102,121 @@ class Kinematics(ParamNode):
             elif p.name == 'theta_max':
                 self.gate.theta_limits[:, 1] = p.value
             elif p.name == 'v_max':
-                self.gate.steps.v_max[:] = p.value
-                self.pairing.max_rate = float(p.value[3])
-            elif p.name == 'step_slack':
-                self.gate.steps.slack = float(p.value)
-            elif p.name == 'max_step_dt':
-                self.gate.steps.max_dt = self.pairing.max_dt = float(p.value)
-            elif p.name == 'max_stamp_age':
-                self.max_age = float(p.value)
+                self.gate.v_max[:] = p.value
+            elif p.name == 'a_max':
+                self.gate.a_max[:] = p.value
+            elif p.name == 'min_lead_time':
+                self.min_lead_ns = self.sender.min_lead_ns = int(float(p.value) * 1e9)
+            elif p.name == 'stop_ramp_time':
+                self.stop_ramp = float(p.value)
+            elif p.name == 'starvation_margin':
+                self.margin_ns = int(float(p.value) * 1e9)
             elif p.name == 'state_timeout':
                 self.state_dog.timeout = float(p.value)
-            elif p.name == 'delta_timeout':
-                self.delta_dog.timeout = float(p.value)
         return None
 
-    def on_pose(self, msg: PoseStamped):
-        """Pair a new pose setpoint with its delta and solve."""
-        stamp = to_ns(msg.header.stamp)
+    def on_task(self, msg: bytes):
+        """Solve and check a task trajectory; publish it, or stop."""
         now = self.now_ns()
         self.received += 1
-        self.last_pose_stamp = stamp
-        if self.pairing.is_stale(stamp):
-            self.refuse(f'/ee_pose_setpoint stamp {stamp * 1e-9:.6f} s is not newer than the '
-                        f'last one')
-            return
-        if abs(now - stamp) * 1e-9 > self.max_age:
-            self.refuse(f'/ee_pose_setpoint stamp {stamp * 1e-9:.6f} s is '
-                        f'{(stamp - now) * 1e-9:+.3f} s from now (max_stamp_age '
-                        f'{self.max_age:g} s)')
-            return
-        pose, why = planar_checked(msg)
-        if why:
-            self.refuse(f'/ee_pose_setpoint refused: {why}')
-            return
-        self.pose_dog.feed(now)
-        unpaired = self.pairing.without_delta
-        self.pairing.on_pose(pose, stamp, lambda pair: self.judge(pair, now))
-        if self.pairing.without_delta != unpaired:   # no delta setpoint has come yet
-            self.refuse('no /delta_setpoint received yet (the redundancy manager commands '
-                        'delta): holding')
+        why = self.holding(now)
+        if not why:
+            try:
+                t, task = trajectory_samples(msg, TASK_NAMES, now)
+            except ValueError as exc:
+                why = f'/task_trajectory refused: {exc}'
+        if not why:
+            keep = t > now
+            if t[-1] < now + self.min_lead_ns:
+                why = f'/task_trajectory ends at {t[-1] * 1e-9:.3f} s, too soon to be sent'
+        if not why:
+            # every future sample is checked, the join with the trajectory in effect included
+            res = self.gate.check(t[keep], task[keep, :3], task[keep, 3])
+            if res.ok:
+                self.last = res
+                self.min_det = min(self.min_det, float(abs(res.det_a).min()))
+                self.stopped = ''
+                self.send(now)
+                return
+            why = res.reason
+        self.refuse(why)
+        self.stop(now, why)
 
-    def on_delta(self, msg: JointState):
-        """Take a new delta setpoint (solves the pose setpoint waiting for it)."""
-        vals = joint_values(msg, ('delta',))
-        if vals is None:
-            self.refuse(f'/delta_setpoint without "delta": names {list(msg.name)}')
+    def send(self, now: int, force: bool = False):
+        """Send the checked trajectory to the controller when it is due (runtime.sending)."""
+        out = self.sender.due(self.gate.published, now, force)
+        if out is None:
             return
-        delta, velocity = vals['delta']
-        lo, hi = self.gate.stroke
-        if not (math.isfinite(delta) and math.isfinite(velocity) and lo <= delta <= hi):
-            self.refuse(f'/delta_setpoint delta = {delta!r} m (velocity {velocity!r} m/s) is '
-                        f'non-finite or outside the stroke [{lo}, {hi}] m')
+        self.traj_pub.publish(trajectory_bytes(JOINT_NAMES, out.t_ns, out.q, out.v, out.a))
+        self.published += 1
+        self.samples_published += len(out.t_ns)
+
+    def stop(self, now: int, why: str):
+        """Replace the future in effect by a smooth stop along its path (once per episode)."""
+        if self.stopped:
             return
-        now = self.now_ns()
-        self.delta_dog.feed(now)
-        self.pairing.on_delta(delta, velocity, to_ns(msg.header.stamp),
-                              lambda pair: self.judge(pair, now))
+        t0 = grid_ceil(now + self.lead_ns, 1_000_000)
+        out = smooth_stop(self.gate.published, t0, self.stop_ramp)
+        self.stopped = why
+        if out is None:
+            return
+        t, q = out
+        self.gate.published.add(t, q)
+        self.send(now, force=True)
+        self.stops += 1
+        self.get_logger().error(f'smooth stop over {self.stop_ramp:g} s: {why}')
 
     def on_joints(self, msg: JointState):
-        """Feed the state watchdog (the driver is alive)."""
-        self.state_dog.feed(self.now_ns())
+        """Feed the state watchdog (the driver is alive; back after silence: resend)."""
+        now = self.now_ns()
+        if self.state_dog.expired(now) and self.state_dog.last is not None:
+            self.sender.forget()          # the controller may have restarted: it has nothing
+        self.state_dog.feed(now)
+
+    def on_timer(self):
+        """Publish the setpoint in effect; stop a trajectory about to run out in motion."""
+        now = self.now_ns()
+        why = self.holding(now)
+        if why:
+            self.stop(now, why)
+        self.send(now)
+        end = self.gate.published.end_ns()
+        if end is not None and not self.stopped and end - now < self.margin_ns:
+            tt, qq = self.gate.published.window(end - 2_000_000, end + 1)
+            if len(qq) >= 2 and (qq[-1] != qq[-2]).any():
+                self.stop(now, f'the trajectory in effect ends in {(end - now) * 1e-9:.3f} s '
+                               f'in motion and no successor came')
+        cur = self.sender.sent.at(now)
+        if cur is not None and cur[0] != self.last_monitor:
+            self.last_monitor = cur[0]
+            self.pub.publish(joint_state(JOINT_NAMES, cur[1], stamp_ns=cur[0]))
 
     def refuse(self, reason):
         """Count and report a refusal: a log line and ERROR on /diagnostics (throttled)."""
         self.refused += 1
         now = self.now_ns()
         self.last_refusal, self.last_refusal_ns = reason, now
-        # throttled whatever the text (values differ every time): a refusal storm must not
-        # slow this node down further
         if now - self.last_log_ns >= 200_000_000:
             n, self.log_refused = self.refused - self.log_refused, self.refused
             self.last_log_ns = now
-            self.get_logger().error(f'setpoint refused: {reason}' +
+            self.get_logger().error(f'trajectory refused: {reason}' +
                                     (f' ({n} refusals since the last line)' if n > 1 else ''))
         if now - self.last_error_ns >= 100_000_000:
             self.last_error_ns = now
             self.publish_diagnostics(reason)
 
     def holding(self, now) -> str:
-        """Return why every setpoint is refused now (a watchdog), or ''."""
+        """Return why every trajectory is refused now (a watchdog), or ''."""
         if self.state_dog.expired(now):
             return f'no /joint_states for {self.state_dog.age(now):.3f} s (state_timeout ' \
                    f'{self.state_dog.timeout:g} s): holding'
-        if self.delta_dog.expired(now):
-            return f'no /delta_setpoint for {self.delta_dog.age(now):.3f} s (delta_timeout ' \
-                   f'{self.delta_dog.timeout:g} s): holding'
         return ''
 
-    def judge(self, pair, now: int) -> bool:
-        """Run the gate on a pair (now: ns); publish the actuator setpoint if it passes."""
-        why = self.holding(now)
-        if why:
-            self.refuse(why)
-            return False
-        res = self.gate.solve(pair.pose, pair.delta, pair.stamp_ns)
-        if not res.ok:
-            self.refuse(res.reason)
-            return False
-        self.last = res
-        self.min_det = min(self.min_det, abs(res.det_a))
-        self.pub.publish(joint_state(JOINT_NAMES, [*res.theta, pair.delta],
-                                     [0.0, 0.0, 0.0, pair.delta_velocity], pair.stamp_ns))
-        self.published += 1
-        self.last_published_stamp = pair.stamp_ns
-        return True
-
     def publish_diagnostics(self, error=None):
-        """Publish gamma, |det A|, the predicted errors of the last setpoint, the counters."""
+        """Publish gamma, |det A|, the predicted errors of the last trajectory, the counters."""
         r = self.last
         now = self.now_ns()
-        why = error or self.holding(now) or (
-            f'no /ee_pose_setpoint for {self.pose_dog.age(now):.3f} s: the last setpoint is '
-            f'kept' if self.published and self.pose_dog.expired(now) else '') or (
+        why = error or self.holding(now) or self.stopped or (
             self.last_refusal if now - self.last_refusal_ns < 1_100_000_000 else '')
         if why:
             level, message = DiagnosticStatus.ERROR[0], why
@@ -218,18 +225,14 @@ class Kinematics(ParamNode):
         else:
             level, message = DiagnosticStatus.OK[0], 'ok'
         self.publish_status(level, message, {
-            'pose_setpoints': self.received, 'last_pose_stamp_ns': self.last_pose_stamp,
-            'published': self.published, 'last_published_stamp_ns': self.last_published_stamp,
-            'refused': self.refused,
-            'last_refusal': self.last_refusal,
-            'delta_behind_m': self.pairing.behind,
-            'delta_behind_setpoints': self.pairing.behind_pairs,
-            'delta_dropped_setpoints': self.pairing.dropped,
-            'abs_det_a': abs(r.det_a) if r else math.nan,
+            'trajectories_received': self.received, 'trajectories_published': self.published,
+            'samples_published': self.samples_published, 'refused': self.refused,
+            'last_refusal': self.last_refusal, 'stops': self.stops,
+            'abs_det_a': float(abs(r.det_a[0])) if r else math.nan,
             'min_abs_det_a': self.min_det,
-            'gamma_m': r.gamma if r else math.nan,
-            'predicted_dxy_m': r.dxy if r else math.nan,
-            'predicted_dphi_rad': r.dphi if r else math.nan,
+            'gamma_m': float(r.gamma.reshape(-1)[0]) if r else math.nan,
+            'predicted_dxy_m': float(r.dxy.reshape(-1)[0]) if r else math.nan,
+            'predicted_dphi_rad': float(r.dphi.reshape(-1)[0]) if r else math.nan,
             'det_hard': self.gate.det_hard})
 
 

@@ -1,13 +1,18 @@
 """
-mock_driver: the embedded stand-in for the hardware (four simulated actuators).
+mock_driver: a stand-in for controller_manager with a JTC and a joint_state_broadcaster.
 
-Subscribes /actuator_setpoints; publishes /joint_states (measured, quantized positions and
-velocities, stamped with the measurement time), /ee_pose_measured (local FK of the measured
-positions from the previous pose; stamped with the stamp of the actuator setpoint the
-actuators realize, or with the measurement time while they slew toward one),
-/mechanism_markers and /diagnostics. Faults by parameters: fault_drop_commands,
-fault_command_delay, fault_stuck_joint. The model is :class:`rrr_redundancy.runtime.mock.
-MockActuators`.
+It simulates four actuators.
+Subscribes ``/<controller>/joint_trajectory`` (trajectory_msgs/JointTrajectory), validated
+and taken over as the JTC does (:mod:`rrr_redundancy.runtime.jtc`: a new trajectory
+replaces the current one; from its arrival to its first point it is interpolated from the
+last commanded state, ``interpolate_from_desired_state``), sampled at ``update_rate_hz``
+(default 1 kHz, in batches of one /joint_states period) and followed by the actuators within
+their limits (:class:`rrr_redundancy.runtime.mock.MockActuators`). Publishes /joint_states
+(measured, quantized positions and velocities) at ``joint_states_rate_hz`` (100 Hz, the
+broadcaster at the controller_manager's default update rate), /ee_pose_measured (local FK of
+the measured positions from the previous pose), /mechanism_markers and /diagnostics, with
+the count of trajectories that arrived after their first point ("late") and their lead
+times. Faults by parameters: fault_drop_commands, fault_command_delay, fault_stuck_joint.
 """
 
 from __future__ import annotations
@@ -20,29 +25,45 @@ from geometry_msgs.msg import Point, PoseStamped
 import numpy as np
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import Marker, MarkerArray
 
-from .common import finite_list, ParamNode, run, STREAM_QOS
+from .common import finite_list, ParamNode, run, STREAM_QOS, TRAJECTORY_QOS
 from ..config import config_file
 from ..mechanism import Mechanism
-from ..runtime.gates import JOINT_NAMES
-from ..runtime.messages import from_ns, joint_state, joint_values, pose_stamped, to_ns
+from ..runtime.jtc import ActiveTrajectory, to_controller_order, validate
+from ..runtime.messages import as_arrays, from_ns, joint_state, pose_stamped
 from ..runtime.mock import (follow_pose, mechanism_points, MockActuators, nearest_assembly,
                             RESOLUTION, singularity_colour)
+from ..runtime.trajectory_gate import JOINT_NAMES
 
 
 class MockDriver(ParamNode):
-    """Simulated actuators with limits, quantization and injectable faults."""
+    """Simulated controller_manager + JTC + broadcaster with limits, quantization, faults."""
 
     def __init__(self, **kwargs):
         super().__init__('mock_driver', **kwargs)
         path = self.param('mechanism_file', '', 'mechanism YAML ("" = installed default)',
                           read_only=True) or config_file('mechanism.yaml')
-        rate = self.param('rate_hz', 250.0, 'simulation and /joint_states rate (Hz)',
-                          1.0, 5000.0, read_only=True)
+        controller = self.param('controller', 'joint_trajectory_controller', 'name of the '
+                                'simulated JTC: the trajectories come on /<controller>/'
+                                'joint_trajectory', read_only=True)
+        update = self.param('update_rate_hz', 1000.0, 'update rate (Hz) of the simulated '
+                            'controller_manager: the trajectory is sampled at every update',
+                            1.0, 10000.0, read_only=True)
+        js_rate = self.param('joint_states_rate_hz', 100.0, '/joint_states rate (Hz); the '
+                             'updates run in batches of one period', 1.0, 1000.0,
+                             read_only=True)
+        self.allow_moving_end = self.param(
+            'allow_nonzero_velocity_at_trajectory_end', True, 'JTC parameter (its default is '
+            'false; the suite sends chunks that end in motion)', read_only=True)
+        self.from_desired = self.param(
+            'interpolate_from_desired_state', True, 'JTC parameter: a new trajectory starts '
+            'from the last command (true) or the measured state', read_only=True)
         self.start_at_first = self.param(
-            'start_at_first_command', True, 'put the actuators at the first command received '
-            '(the robot stands at the start pose); false: at initial_pose', read_only=True)
+            'start_at_first_command', True, 'put the actuators at the first trajectory point '
+            'received (the robot stands at the start pose); false: at initial_pose',
+            read_only=True)
         pose0 = self.param('initial_pose', [0.6, 0.34641016151377546, 0.0], 'pose (x m, y m, '
                            'phi rad) the actuators start at (IK), unless '
                            'start_at_first_command', validator=finite_list(3), read_only=True)
@@ -50,7 +71,9 @@ class MockDriver(ParamNode):
                             read_only=True)
         v_max = self.param('v_max', [20.0, 20.0, 20.0, 3.0], 'velocity limits (rad/s, m/s)',
                            validator=finite_list(4), read_only=True)
-        a_max = self.param('a_max_delta', 15.0, 'acceleration limit of delta (m/s^2)',
+        a_max = self.param('a_max_delta', 20.0, 'acceleration limit of delta (m/s^2): the '
+                           "hardware's, above the 15 the strategies plan at, like kinematics' "
+                           'gate',
                            0.01, 1000.0, read_only=True)
         lower = self.param('lower', [-2 * math.pi] * 3 + [-0.5], 'position limits, lower',
                            validator=finite_list(4), read_only=True)
@@ -58,12 +81,11 @@ class MockDriver(ParamNode):
                            validator=finite_list(4), read_only=True)
         res = self.param('resolution', list(RESOLUTION), 'quantization of the measured '
                          'positions (rad, m)', validator=finite_list(4), read_only=True)
-        slack = self.param('step_slack', 5e-3, 'stream jitter slack (s)', 0.0, 1.0,
-                           read_only=True)
         self.markers_rate = self.param('markers_rate_hz', 20.0, '/mechanism_markers rate '
                                        '(Hz), 0 = off', 0.0, 100.0, read_only=True)
-        self.param('fault_drop_commands', False, 'ignore every command')
-        self.param('fault_command_delay', 0.0, 'apply commands this late (s)', 0.0, 10.0)
+        self.param('fault_drop_commands', False, 'ignore every trajectory')
+        self.param('fault_command_delay', 0.0, 'take trajectories over this late (s)', 0.0,
+                   10.0)
         self.param('fault_stuck_joint', '', 'freeze this actuator ("" = none)',
                    validator=lambda v: None if v in ('',) + JOINT_NAMES else
                    f'must be "" or one of {list(JOINT_NAMES)}')
@@ -71,19 +93,27 @@ class MockDriver(ParamNode):
         theta0, ok = self.mech.inverse_kinematics(pose0, delta0)
         if not ok.all():
             raise ValueError(f'initial_pose {pose0} is unreachable at delta {delta0}')
-        self.act = MockActuators([*theta0, delta0], lower, upper, v_max, a_max, res, slack)
-        self.dt = 1.0 / rate
+        self.act = MockActuators([*theta0, delta0], lower, upper, v_max, a_max, res)
+        self.jtc = ActiveTrajectory(JOINT_NAMES)
+        self.period_ns = int(round(1e9 / update))
+        self.dt = self.period_ns * 1e-9
+        self.tick_ns = None                    # last update tick simulated
+        self.command = np.array(self.act.pos)  # last commanded state (JTC desired)
+        self.command_vel = np.zeros(4)
+        self.command_acc = np.zeros(4)
+        self.pending = collections.deque()     # (take-over time, TrajectoryArrays)
+        self.drop = False
+        self.delay_ns = 0
         self.pose = tuple(pose0)
         self.q_pose = self.act.measured()      # actuator positions of self.pose
         self.fk_failures = 0
-        self.last_stamp = None
-        self.latencies = collections.deque(maxlen=20000)
-        self.unique_stamps = 0
+        self.stats_reset()
         self.js_pub = self.create_publisher(JointState, '/joint_states', STREAM_QOS)
         self.pose_pub = self.create_publisher(PoseStamped, '/ee_pose_measured', STREAM_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, '/mechanism_markers', 1)
-        self.create_subscription(JointState, '/actuator_setpoints', self.on_command, STREAM_QOS)
-        self.create_timer(self.dt, self.on_tick)
+        self.create_subscription(JointTrajectory, f'/{controller}/joint_trajectory',
+                                 self.on_trajectory, TRAJECTORY_QOS, raw=True)
+        self.create_timer(1.0 / js_rate, self.on_update)
         if self.markers_rate > 0.0:
             self.create_timer(1.0 / self.markers_rate, self.publish_markers)
         self.create_timer(1.0, self.publish_diagnostics)
@@ -92,57 +122,91 @@ class MockDriver(ParamNode):
             'fault_drop_commands', 'fault_command_delay', 'fault_stuck_joint')])
         self.ready = True
 
+    def stats_reset(self):
+        """Reset the counters and the lead-time statistics."""
+        self.received = self.accepted = self.late = 0
+        self.rejected = 0
+        self.last_rejection = ''
+        self.leads = collections.deque(maxlen=100000)     # ms, arrival to first point
+
     def apply_parameters(self, params):
         """Apply the fault parameters."""
         for p in params:
             if p.name == 'fault_drop_commands':
-                self.act.drop = bool(p.value)
+                self.drop = bool(p.value)
             elif p.name == 'fault_command_delay':
-                self.act.delay = float(p.value)
+                self.delay_ns = int(float(p.value) * 1e9)
             elif p.name == 'fault_stuck_joint':
                 self.act.set_stuck(p.value)
         return None
 
     def on_reset(self, request, response):
-        """Reset the latency statistics and counters."""
-        self.latencies.clear()
-        self.unique_stamps = 0
-        self.act.received = 0
+        """Reset the statistics and counters."""
+        self.stats_reset()
+        self.act.limit_events = 0
         response.success, response.message = True, 'statistics reset'
         return response
 
-    def on_command(self, msg: JointState):
-        """Queue an actuator setpoint."""
-        vals = joint_values(msg, JOINT_NAMES)
-        if vals is None:
-            self.get_logger().warning(f'/actuator_setpoints needs {JOINT_NAMES}, got '
-                                      f'{list(msg.name)}', throttle_duration_sec=5.0)
+    def on_trajectory(self, msg: JointTrajectory):
+        """Validate a trajectory as the JTC does and queue its take-over."""
+        now = self.now_ns()
+        self.received += 1
+        if self.drop:
             return
-        q = [vals[n][0] for n in JOINT_NAMES]
-        if not all(math.isfinite(v) for v in q):
+        try:
+            traj = as_arrays(msg)
+            why = validate(traj, JOINT_NAMES, now, self.allow_moving_end)
+        except ValueError as exc:
+            why = str(exc)
+        if why:
+            self.rejected += 1
+            self.last_rejection = why
+            self.get_logger().error(f'trajectory rejected: {why}', throttle_duration_sec=1.0)
             return
+        traj = to_controller_order(traj, JOINT_NAMES)
+        first = (traj.stamp_ns or now) + int(traj.time_from_start_ns[0])
+        lead = (first - now) * 1e-6
+        self.leads.append(lead)
+        if lead < 0.0:
+            self.late += 1
         if self.start_at_first:
             self.start_at_first = False
+            q = traj.positions[0]
             pose = self.assembly_of(q)
             if pose is not None:
                 self.pose = pose
             self.act.reset(q)
+            self.command = np.array(q, dtype=float)
             self.q_pose = self.act.measured()
-            self.get_logger().info(f'actuators start at the first command {q}')
-        now = self.now_ns()
-        stamp = to_ns(msg.header.stamp)
-        if stamp != self.last_stamp:             # latency of the first command per stamp
-            self.last_stamp = stamp
-            self.latencies.append((now - stamp) * 1e-6)
-            self.unique_stamps += 1
-        self.act.on_command(stamp, q, vals['delta'][1], now)
+            self.get_logger().info(f'actuators start at the first point {q.tolist()}')
+        self.accepted += 1
+        self.pending.append((now + self.delay_ns, traj))
 
-    def on_tick(self):
-        """Simulate one period and publish the measurements."""
+    def on_update(self):
+        """Run the updates since the last batch, then publish the measurements."""
         now = self.now_ns()
-        self.act.step(self.dt, now)
+        last = self.tick_ns if self.tick_ns is not None else \
+            (now // self.period_ns - 1) * self.period_ns     # ticks on the period's grid
+        ticks = np.arange(last + self.period_ns, now + 1, self.period_ns, dtype=np.int64)
+        if len(ticks) > 1000:                       # stalled: no catching up beyond 1 s
+            ticks = ticks[-1000:]
+        out = []
+        start = 0
+        while start < len(ticks):
+            end = len(ticks)
+            if self.pending:
+                take = max(int(np.searchsorted(ticks, self.pending[0][0], side='left')), start)
+                if take == start:
+                    self._take_over(int(ticks[start]))
+                    continue
+                end = min(end, take)
+            out.append(self._follow(ticks[start:end]))
+            start = end
+        if len(ticks):
+            self.tick_ns = int(ticks[-1])
         q = self.act.measured()
-        self.js_pub.publish(joint_state(JOINT_NAMES, q, self.act.vel, now))
+        stamp = self.tick_ns if self.tick_ns is not None else now   # the update measured
+        self.js_pub.publish(joint_state(JOINT_NAMES, q, self.act.vel, stamp))
         moved = bool(np.any(q != self.q_pose))
         pose = follow_pose(self.mech, self.q_pose, q, self.pose) if moved else self.pose
         if pose is None:
@@ -152,8 +216,29 @@ class MockDriver(ParamNode):
                 return
         self.pose = tuple(float(v) for v in pose)
         self.q_pose = q.copy()
-        stamp = self.act.applied_stamp if self.act.at_command else now
         self.pose_pub.publish(pose_stamped(self.pose, stamp))
+
+    def _take_over(self, tick_ns: int):
+        _, traj = self.pending.popleft()
+        prev = self.tick_ns if self.tick_ns is not None else tick_ns - self.period_ns
+        if self.from_desired:
+            state = (self.command, self.command_vel, self.command_acc)
+        else:
+            state = (self.act.pos, self.act.vel, np.zeros(4))
+        self.jtc.replace(traj, tick_ns, *state, state_time_ns=prev)
+
+    def _follow(self, ticks):
+        """Command the active trajectory at ``ticks`` and move the actuators."""
+        if not self.jtc.has_trajectory or len(ticks) == 0:
+            self.act.advance(self.dt, np.repeat(self.command[None, :], len(ticks), axis=0))
+            return
+        s = self.jtc.sample(ticks)
+        pos = np.where(s.valid[:, None], s.positions, self.command)
+        self.act.advance(self.dt, pos, np.where(s.valid[:, None], s.velocities, 0.0))
+        self.command = pos[-1].copy()
+        self.command_vel = np.nan_to_num(s.velocities[-1])
+        self.command_acc = np.nan_to_num(s.accelerations[-1])
+        self.tick_ns = int(ticks[-1])
 
     def assembly_of(self, q):
         """
@@ -217,20 +302,20 @@ class MockDriver(ParamNode):
         a = self.act
         level = DiagnosticStatus.OK[0]
         msg = 'ok'
-        if a.stuck is not None or a.drop or a.delay > 0.0:
+        if a.stuck is not None or self.drop or self.delay_ns > 0:
             level, msg = DiagnosticStatus.WARN[0], 'fault injected'
-        lat = sorted(self.latencies)
+        leads = np.sort(np.array(self.leads)) if self.leads else None
 
         def pct(q):
-            return lat[min(int(q * len(lat)), len(lat) - 1)] if lat else math.nan
+            return float(leads[min(int(q * len(leads)), len(leads) - 1)]) \
+                if leads is not None else math.nan
         self.publish_status(level, msg, {
-            'commands_received': a.received, 'command_stamps': self.unique_stamps,
-            'last_command_stamp_ns': self.last_stamp or 0,
-            'latency_ms_p50': pct(0.5), 'latency_ms_p99': pct(0.99),
-            'latency_ms_max': lat[-1] if lat else math.nan, 'latency_samples': len(lat),
-            'limit_events': a.limit_events,
-            'at_command': a.at_command, 'fk_failures': self.fk_failures,
-            'fault_drop_commands': a.drop, 'fault_command_delay': a.delay,
+            'trajectories_received': self.received, 'trajectories_accepted': self.accepted,
+            'trajectories_rejected': self.rejected, 'last_rejection': self.last_rejection,
+            'late': self.late, 'lead_ms_p1': pct(0.01), 'lead_ms_p50': pct(0.5),
+            'lead_ms_min': float(leads[0]) if leads is not None else math.nan,
+            'limit_events': a.limit_events, 'fk_failures': self.fk_failures,
+            'fault_drop_commands': self.drop, 'fault_command_delay': self.delay_ns * 1e-9,
             'fault_stuck_joint': '' if a.stuck is None else JOINT_NAMES[a.stuck],
             'positions': [round(v, 9) for v in a.measured().tolist()]})
 

@@ -1,11 +1,11 @@
 """
 redundancy_manager: runs the selected strategy's plan on the planned trajectory.
 
-Subscribes /planned_vertices (the exact trajectory), /trajectory_planner/clock (one tick per
-pose setpoint, with the planner's state at that tick: the only source of the planner's state,
-so that state and motion time are always in order) and /joint_states (measured delta);
-publishes /delta_setpoint (JointState "delta", position and velocity, stamped with the tick's
-stamp), /redundancy_manager/state (transient_local) and /diagnostics; calls
+Subscribes /planned_vertices (the exact trajectory), /ee_trajectory (the planner's poses and
+motion times ahead), /trajectory_planner/state and /joint_states (measured delta); publishes
+/task_trajectory (JointTrajectory ``x, y, phi, delta``: every /ee_trajectory forwarded with
+the delta of each sample, and a replacement from ``lead_time`` ahead whenever delta's
+schedule changes), /redundancy_manager/state (transient_local) and /diagnostics; calls
 /trajectory_planner/continue (grant the vertex waited at) and
 /trajectory_planner/pass_next_vertex (grant the next one in advance); both are refused by the
 planner in the other situation, so an unanswered request is simply sent again. On a fault
@@ -15,31 +15,40 @@ the planner watches). Parameter
 ``strategy`` (any name of rrr_redundancy.strategies.STRATEGIES except the offline-only
 discrete_orientation) can be changed at any time: while idle at once, during a run at the
 next vertex. The logic is
-:class:`rrr_redundancy.runtime.executor.PlanExecutor`.
+:class:`rrr_redundancy.runtime.executor.PlanExecutor`; its plans are computed in a worker
+process (:mod:`rrr_redundancy.runtime.planning`), so that forwarding never waits for one.
 """
 
 from __future__ import annotations
 
+import collections
+from concurrent.futures import ProcessPoolExecutor
 import math
+import multiprocessing
 import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Path
-from sensor_msgs.msg import JointState, TimeReference
+import numpy as np
+from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
+from trajectory_msgs.msg import JointTrajectory
 
-from .common import LATCHED_QOS, ParamNode, PATH_QOS, run, STREAM_QOS
+from .common import LATCHED_QOS, ParamNode, PATH_QOS, run, STREAM_QOS, TRAJECTORY_QOS
 from ..actuator import DeltaActuator
 from ..config import config_file
 from ..mechanism import Mechanism
-from ..runtime.executor import check_strategy, PlanExecutor
-from ..runtime.messages import (joint_state, joint_values, parse_state, to_ns,
-                                trajectory_from_vertices)
+from ..runtime.executor import check_strategy, compute, PlanExecutor, PlanResult
+from ..runtime.messages import (joint_values, trajectory_bytes, trajectory_from_vertices,
+                                trajectory_samples)
+from ..runtime.planner import Chunk
 from ..strategies import StrategyOptions
 
 #: a grant request unanswered after this long is sent again (s)
 GRANT_TIMEOUT = 0.5
+EE_NAMES = ('x', 'y', 'phi', 'motion_time')
+TASK_NAMES = ('x', 'y', 'phi', 'delta')
 
 
 class RedundancyManager(ParamNode):
@@ -73,14 +82,18 @@ class RedundancyManager(ParamNode):
         state_timeout = self.param('state_timeout', 0.5, 'fault (and hold the planner) when '
                                    '/joint_states is silent this long during a run (s)',
                                    1e-3, 60.0)
-        clock_timeout = self.param('clock_timeout', 0.5, 'fault when the planner clock is '
-                                   'silent this long during a run (s)', 1e-3, 60.0)
+        planner_timeout = self.param('planner_timeout', 0.5, 'fault when /ee_trajectory is '
+                                     'silent this long during a run (s)', 1e-3, 60.0)
+        lead = self.param('lead_time', 0.045, "a change of delta's schedule starts this long "
+                          'after now (s)', 1e-3, 1.0, read_only=True)
         self.mech = Mechanism.from_yaml(path)
         actuator = DeltaActuator.for_mechanism(self.mech, v_max=v_max, a_max=a_max)
         options = StrategyOptions(det_hard=det_hard, det_min=det_min, gamma_max=gamma_max)
         self.ex = PlanExecutor(self.mech, actuator, strategy, options, tol, vtol, count,
-                               timeout, state_timeout, clock_timeout, clock=self.now_ns)
-        self.delta_pub = self.create_publisher(JointState, '/delta_setpoint', STREAM_QOS)
+                               timeout, state_timeout, planner_timeout,
+                               lead_ns=int(round(lead * 1e9)), clock=self.now_ns)
+        self.task_pub = self.create_publisher(JointTrajectory, '/task_trajectory',
+                                              TRAJECTORY_QOS)
         self.state_pub = self.create_publisher(String, '~/state', LATCHED_QOS)
         self.continue_client = self.create_client(Trigger, '/trajectory_planner/continue')
         self.pass_client = self.create_client(Trigger, '/trajectory_planner/pass_next_vertex')
@@ -89,16 +102,58 @@ class RedundancyManager(ParamNode):
         self.hold_in_flight = None
         self.last_timer_ns = None
         self.create_subscription(Path, '/planned_vertices', self.on_vertices, PATH_QOS)
-        self.create_subscription(TimeReference, '/trajectory_planner/clock', self.on_clock,
-                                 STREAM_QOS)
+        self.create_subscription(JointTrajectory, '/ee_trajectory', self.on_ee_trajectory,
+                                 TRAJECTORY_QOS, raw=True)
+        self.create_subscription(String, '/trajectory_planner/state', self.on_planner_state,
+                                 LATCHED_QOS)
+        self.refused = self.received = self.published = 0
         self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS)
         self.in_flight = None
         self.last_state = None
         self.logged = 0
         self.create_timer(0.05, self.on_timer)
         self.create_timer(1.0, self.publish_diagnostics)
+        # planning runs in a worker process, off the data path (and off this process's GIL
+        # and heap); the answers are polled by a timer that runs only while a plan is asked
+        # for (the EventsExecutor has no guard conditions)
+        self.planning = ProcessPoolExecutor(
+            max_workers=1, mp_context=multiprocessing.get_context('spawn'))
+        self.plans_out: collections.deque = collections.deque()
+        self.asked_id = None
+        self.plan_poll = self.create_timer(0.002, self.on_plan_poll)
+        self.plan_poll.cancel()
         self.ready = True
         self.after_event()
+
+    def on_plan_poll(self):
+        """Hand the worker's answers to the executor."""
+        while self.plans_out:
+            self.ex.plan_done(self.plans_out.popleft(), self.now_ns())
+        if self.ex.plan_request is None:
+            self.plan_poll.cancel()
+        self.after_event()
+
+    def file_plan(self):
+        """Give a new plan request of the executor to the worker."""
+        req = self.ex.plan_request
+        if req is not None and req.request_id != self.asked_id:
+            self.asked_id = req.request_id
+            future = self.planning.submit(compute, req)
+            future.add_done_callback(self.plan_answered)
+            self.plan_poll.reset()
+
+    def plan_answered(self, future):
+        """Keep the worker's answer for the poll (on the pool's thread: only a deque)."""
+        try:
+            self.plans_out.append(future.result())
+        except Exception as exc:  # noqa: B902 - the worker process died
+            why = f'the planning worker failed: {exc!r}'
+            self.plans_out.append(PlanResult(self.asked_id, error=why))
+
+    def destroy_node(self):
+        """Stop the planning worker, then the node."""
+        self.planning.shutdown(wait=False, cancel_futures=True)
+        return super().destroy_node()
 
     def apply_parameters(self, params):
         """Switch the strategy (now if idle, at the next vertex during a run)."""
@@ -118,8 +173,8 @@ class RedundancyManager(ParamNode):
                 self.ex.settle_timeout = float(p.value)
             elif p.name == 'state_timeout':
                 self.ex.state_timeout = float(p.value)
-            elif p.name == 'clock_timeout':
-                self.ex.clock_timeout = float(p.value)
+            elif p.name == 'planner_timeout':
+                self.ex.planner_timeout = float(p.value)
         return None
 
     def on_vertices(self, msg: Path):
@@ -133,20 +188,32 @@ class RedundancyManager(ParamNode):
         (self.get_logger().info if ok else self.get_logger().warning)(text)
         self.after_event()
 
-    def on_clock(self, msg: TimeReference):
-        """Command delta at a tick of the motion clock."""
-        _, _, extra = parse_state(msg.source)
+    def on_ee_trajectory(self, msg: bytes):
+        """Forward the planner's poses with their delta."""
+        now = self.now_ns()
+        self.received += 1
         try:
-            segment = int(extra.get('segment', '0'))
-            rate = float(extra.get('rate', '1'))
-        except ValueError:
+            t, v = trajectory_samples(msg, EE_NAMES, now)
+        except ValueError as exc:
+            self.refused += 1
+            self.get_logger().error(f'/ee_trajectory refused: {exc}',
+                                    throttle_duration_sec=1.0)
             return
-        state = msg.source.split(' segment=')[0]
-        cmd = self.ex.on_clock(to_ns(msg.header.stamp), to_ns(msg.time_ref) * 1e-9, segment,
-                               rate, state, self.now_ns())
-        if cmd is not None:
-            self.publish_delta(cmd)
+        self.publish_task(self.ex.on_chunk(Chunk(t, v[:, :3], v[:, 3]), now))
         self.after_event()
+
+    def on_planner_state(self, msg: String):
+        """Take the planner's state (a start, the end)."""
+        self.ex.on_planner_state(msg.data, self.now_ns())
+        self.after_event()
+
+    def publish_task(self, task):
+        """Publish a task trajectory (None: nothing)."""
+        if task is None or len(task.t_ns) == 0:
+            return
+        self.published += 1
+        self.task_pub.publish(trajectory_bytes(TASK_NAMES, task.t_ns,
+                                               np.column_stack([task.pose, task.delta])))
 
     def on_joints(self, msg: JointState):
         """Take the measured delta."""
@@ -158,14 +225,11 @@ class RedundancyManager(ParamNode):
             self.after_event()
 
     def on_timer(self):
-        """Watchdogs; keep the delta setpoint alive without clock ticks; retry; heartbeat."""
+        """Watchdogs; retry; heartbeat."""
         now = self.now_ns()
         if self.last_timer_ns is not None and now - self.last_timer_ns < 100_000_000:
             self.ex.check_watchdogs(now)    # (after a long callback the queue drains first)
         self.last_timer_ns = now
-        cmd = self.ex.keepalive(now)
-        if cmd is not None:
-            self.publish_delta(cmd)
         self.after_event()
         self.state_pub.publish(String(data=self.ex.state))   # heartbeat for the planner
 
@@ -177,13 +241,11 @@ class RedundancyManager(ParamNode):
         self.after_event()
         return response
 
-    def publish_delta(self, cmd):
-        """Publish a delta setpoint."""
-        self.delta_pub.publish(joint_state(('delta',), [cmd.delta], [cmd.velocity],
-                                           cmd.stamp_ns))
-
     def after_event(self):
-        """Publish the state, flush the log, send a wanted grant."""
+        """Republish a changed schedule, publish the state, flush the log, send a grant."""
+        if hasattr(self, 'planning'):
+            self.file_plan()
+        self.publish_task(self.ex.republish(self.now_ns()))
         while self.logged < len(self.ex.log):
             self.get_logger().info(self.ex.log[self.logged])
             self.logged += 1
@@ -194,12 +256,16 @@ class RedundancyManager(ParamNode):
         self.send_hold()
         v = self.ex.want_grant
         if self.in_flight is not None:
-            client, future, sent = self.in_flight
+            client, future, sent, vertex, kind = self.in_flight
             if time.monotonic() - sent < GRANT_TIMEOUT:
                 return
-            client.remove_pending_request(future)  # answer lost: ask again (idempotent)
-            self.get_logger().warning('grant request unanswered; retrying')
+            client.remove_pending_request(future)
             self.in_flight = None
+            if kind == 'pass':               # not idempotent: a retry could grant one more
+                self.ex.grant_unanswered(vertex, GRANT_TIMEOUT)
+                self.after_event()
+                return
+            self.get_logger().warning('continue unanswered; retrying')  # refused unless waiting
         kind = self.ex.grant_kind()
         if v is None:
             return
@@ -207,7 +273,7 @@ class RedundancyManager(ParamNode):
         if not client.service_is_ready():
             return
         future = client.call_async(Trigger.Request())
-        self.in_flight = (client, future, time.monotonic())
+        self.in_flight = (client, future, time.monotonic(), v, kind)
         future.add_done_callback(lambda f, v=v: self.on_granted(f, v))
 
     def send_hold(self):
@@ -276,7 +342,9 @@ class RedundancyManager(ParamNode):
             'predicted_max_dphi_rad': p.max_dphi if p else '',
             'predicted_min_abs_det_a': p.min_abs_det_a if p else '',
             'switches_done': ex.switches_done,
-            'reconfiguration_time_done_s': ex.reconfiguration_time_done})
+            'reconfiguration_time_done_s': ex.reconfiguration_time_done,
+            'dropped_samples': ex.dropped_samples, 'refused_trajectories': self.refused,
+            'trajectories_received': self.received, 'trajectories_published': self.published})
 
 
 def main(args=None):

@@ -1,10 +1,13 @@
 """
-trajectory_planner: loads a trajectory, publishes the planned path, streams pose setpoints.
+trajectory_planner: loads a trajectory, publishes the planned path and its poses ahead.
 
 Topics: /planned_path and /planned_vertices (nav_msgs/Path, transient_local),
-/ee_pose_setpoint (PoseStamped at rate_hz), /trajectory_planner/clock (sensor_msgs/
-TimeReference: the motion clock of every setpoint, same stamp), /trajectory_planner/state
-(std_msgs/String, transient_local), /diagnostics. Subscribes /redundancy_manager/state:
+/ee_trajectory (trajectory_msgs/JointTrajectory ``x, y, phi, motion_time``: the committed
+poses from ``lead_time`` to ``preview_horizon`` ahead, every ``sample_period``, published at
+``publish_rate_hz`` and at once after every command, which replaces the future from its
+splice on), /ee_pose_setpoint (PoseStamped, the pose in effect at ``monitor_rate_hz``),
+/trajectory_planner/state (std_msgs/String, transient_local), /diagnostics. Subscribes
+/redundancy_manager/state:
 with the vertex handshake, a silent manager (manager_timeout) or one in fault holds the
 motion. Services: ~/start (Trigger), ~/hold
 (SetBool), ~/continue (Trigger: grant the vertex waited at), ~/pass_next_vertex (Trigger:
@@ -15,23 +18,27 @@ The logic is :class:`rrr_redundancy.runtime.planner.PlannerCore`.
 from __future__ import annotations
 
 import math
-import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
-from sensor_msgs.msg import TimeReference
+import numpy as np
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
+from trajectory_msgs.msg import JointTrajectory
 
-from .common import LATCHED_QOS, ParamNode, PATH_QOS, run, STREAM_QOS
+from .common import LATCHED_QOS, ParamNode, PATH_QOS, run, STREAM_QOS, TRAJECTORY_QOS
 from ..config import config_file
 from ..mechanism import Mechanism
-from ..runtime.gates import Watchdog
-from ..runtime.messages import from_ns, path_msg, pose_stamped, vertices_msg
+from ..runtime.messages import path_msg, pose_stamped, trajectory_bytes, vertices_msg
 from ..runtime.planner import DONE, IDLE, PlannerCore, sample_path, unreachable
+from ..runtime.watchdog import Watchdog
 from ..trajectories import load_trajectories
 
+#: the joints of /ee_trajectory
+EE_NAMES = ('x', 'y', 'phi', 'motion_time')
+TIMING = ('sample_period', 'lead_time', 'preview_horizon', 'publish_rate_hz',
+          'monitor_rate_hz')
 RELOAD = ('trajectories_file', 'trajectory', 'phi', 'duration')
 
 
@@ -51,8 +58,15 @@ class TrajectoryPlanner(ParamNode):
                    -math.pi, math.pi)
         self.param('duration', 1.5, 'total motion time (s), reconfigurations excluded',
                    0.05, 600.0)
-        self.param('rate_hz', 500.0, 'setpoint rate (Hz); should divide the 10 ms time '
-                   'quantum of the segment durations', 1.0, 2000.0)
+        self.param('sample_period', 0.001, 'time (s) between the samples of /ee_trajectory',
+                   1e-4, 0.1)
+        self.param('lead_time', 0.045, 'a command changes the motion from this long after '
+                   'now (s): its replacement must reach every node before', 1e-3, 1.0)
+        self.param('preview_horizon', 0.2, 'how far ahead (s) the motion is committed and '
+                   'published', 0.01, 10.0)
+        self.param('publish_rate_hz', 10.0, 'rate (Hz) of /ee_trajectory without commands',
+                   0.1, 200.0)
+        self.param('monitor_rate_hz', 100.0, 'rate (Hz) of /ee_pose_setpoint', 1.0, 1000.0)
         self.param('vertex_handshake', True, 'wait at every vertex until granted through '
                    '~/continue (the redundancy manager does it)')
         self.param('hold_ramp_time', 0.2, 'time (s) of the hold/resume ramp of the motion '
@@ -63,7 +77,8 @@ class TrajectoryPlanner(ParamNode):
             'state (a 20 Hz heartbeat) is silent this long or shows a fault (s)',
             1e-3, 60.0))
         self.pose_pub = self.create_publisher(PoseStamped, '/ee_pose_setpoint', STREAM_QOS)
-        self.clock_pub = self.create_publisher(TimeReference, '~/clock', STREAM_QOS)
+        self.traj_pub = self.create_publisher(JointTrajectory, '/ee_trajectory',
+                                              TRAJECTORY_QOS)
         self.state_pub = self.create_publisher(String, '~/state', LATCHED_QOS)
         self.path_pub = self.create_publisher(Path, '/planned_path', PATH_QOS)
         self.vertices_pub = self.create_publisher(Path, '/planned_vertices', PATH_QOS)
@@ -74,12 +89,12 @@ class TrajectoryPlanner(ParamNode):
         self.core = None
         self.timer = None
         self.last_state = None
-        self.last_tick = None
-        self.ticks = 0
-        self.last_stamp = 0      # of the last setpoint (ns)
-        self.tick_times = []
+        self.last_monitor = None
+        self.next_publish = 0
+        self.published = 0
+        self.samples = 0
         self.load(self.values())
-        self.start_timer(self.get_parameter('rate_hz').value)
+        self.start_timer(self.get_parameter('monitor_rate_hz').value)
         self.create_subscription(String, '/redundancy_manager/state', self.on_manager_state,
                                  LATCHED_QOS)
         self.manager_state = ''
@@ -92,7 +107,7 @@ class TrajectoryPlanner(ParamNode):
     def values(self, changes=None):
         """Return the current parameter values, with ``changes`` (a list) applied."""
         v = {n: self.get_parameter(n).value for n in
-             RELOAD + ('rate_hz', 'vertex_handshake', 'hold_ramp_time', 'path_dt')}
+             RELOAD + TIMING + ('vertex_handshake', 'hold_ramp_time', 'path_dt')}
         for p in changes or ():
             v[p.name] = p.value
         return v
@@ -106,8 +121,10 @@ class TrajectoryPlanner(ParamNode):
         why = unreachable(self.mech, traj, v['path_dt'])
         if why:
             raise ValueError(f'{path}: trajectory {traj.name!r} {why}')
-        core = PlannerCore(traj, 1.0 / v['rate_hz'], v['vertex_handshake'],
-                           v['hold_ramp_time'])
+        dt_ns = int(round(v['sample_period'] * 1e9))
+        core = PlannerCore(traj, dt_ns, v['vertex_handshake'], v['hold_ramp_time'],
+                           int(round(v['lead_time'] * 1e9)),
+                           int(round(v['preview_horizon'] * 1e9)))
         self.core = core
         now = self.now_ns()
         t, poses = sample_path(traj, v['path_dt'])
@@ -118,7 +135,7 @@ class TrajectoryPlanner(ParamNode):
         self.publish_state(force=True)
 
     def start_timer(self, rate_hz):
-        """(Re)create the stream timer."""
+        """(Re)create the monitor timer (it also publishes /ee_trajectory when due)."""
         if self.timer is not None:
             self.destroy_timer(self.timer)
         self.timer = self.create_timer(1.0 / rate_hz, self.on_tick)
@@ -130,47 +147,59 @@ class TrajectoryPlanner(ParamNode):
                 self.manager_dog.timeout = float(p.value)
         if all(p.name == 'manager_timeout' for p in params):
             return None
-        idle = self.core.phase in (IDLE, DONE)
-        if not idle:
+        now = self.now_ns()
+        if self.core.phase_ahead(now) not in (IDLE, DONE):
             return f'cannot change {[p.name for p in params]} while the planner is ' \
-                   f'{self.core.state}'
+                   f'{self.core.state_at(now)}'
         v = self.values(params)
-        if any(p.name in RELOAD + ('vertex_handshake', 'hold_ramp_time', 'rate_hz', 'path_dt')
-               for p in params):
-            try:
-                self.load(v)
-            except (ValueError, OSError) as exc:
-                return str(exc)
-        if any(p.name == 'rate_hz' for p in params):
-            self.start_timer(v['rate_hz'])
+        if v['preview_horizon'] <= v['lead_time']:
+            return f'preview_horizon ({v["preview_horizon"]} s) must be longer than ' \
+                   f'lead_time ({v["lead_time"]} s)'
+        try:
+            self.load(v)
+        except (ValueError, OSError) as exc:
+            return str(exc)
+        if any(p.name == 'monitor_rate_hz' for p in params):
+            self.start_timer(v['monitor_rate_hz'])
         return None
 
     def publish_state(self, force=False):
-        """Publish the state string when it changed."""
-        state = self.core.state
+        """Publish the state string (of the sample in effect) when it changed."""
+        state = self.core.state_at(self.now_ns())
         if force or state != self.last_state:
             self.last_state = state
             self.state_pub.publish(String(data=state))
 
+    def publish_trajectory(self, now=None):
+        """Publish the committed future from the lead time on (a replacement downstream)."""
+        now = self.now_ns() if now is None else now
+        c = self.core.chunk(now)
+        if len(c.t_ns) == 0:
+            return
+        self.traj_pub.publish(trajectory_bytes(EE_NAMES, c.t_ns,
+                                               np.column_stack([c.pose, c.tau])))
+        self.published += 1
+        self.samples += len(c.t_ns)
+        period = 1e9 / self.get_parameter('publish_rate_hz').value
+        self.next_publish = now + int(period)
+
     def on_tick(self):
-        """Stream one setpoint and its motion clock."""
+        """Publish the pose in effect, the state, and /ee_trajectory when due."""
         now = self.now_ns()
-        dt = None if self.last_tick is None else (now - self.last_tick) * 1e-9
-        self.last_tick = now
-        tick = self.core.tick(dt)
-        self.ticks += 1
-        self.last_stamp = now
-        self.tick_times.append(time.monotonic())
-        if len(self.tick_times) > 2000:
-            del self.tick_times[:1000]
-        clock = TimeReference()
-        clock.header.stamp = from_ns(now)
-        clock.header.frame_id = 'base'
-        clock.time_ref = from_ns(int(round(tick.t_motion * 1e9)))
-        clock.source = f'{tick.state} segment={tick.segment} rate={tick.rate!r}'
-        self.clock_pub.publish(clock)
-        self.pose_pub.publish(pose_stamped(tick.pose, now))
+        if now >= self.next_publish:
+            self.publish_trajectory(now)
+        t, pose, _, _ = self.core.sample_at(now)
+        if t != self.last_monitor:
+            self.last_monitor = t
+            self.pose_pub.publish(pose_stamped(pose, t))
         self.publish_state()
+
+    def command(self, result):
+        """Publish the replacement after an accepted command; return ``result``."""
+        if result[0]:
+            self.publish_trajectory()
+            self.publish_state()
+        return result
 
     def on_manager_state(self, msg: String):
         """Feed the manager watchdog."""
@@ -184,10 +213,11 @@ class TrajectoryPlanner(ParamNode):
         Edge-triggered: once per episode, so that an explicit resume (the manager's reset,
         or an operator's ~/hold false) is not overridden while the fault state still shows.
         A hold for a silent manager is resumed when its heartbeat comes back executing the
-        run (moving, reconfiguring, settling); while it comes back showing idle or done (it
-        was busy, e.g. planning the start, and has not seen the run yet) the hold waits for
-        that. If it comes back in a fault (a restarted manager faults when it finds the
-        planner in a run), the episode becomes the fault's: only its reset resumes.
+        run (planning, moving, reconfiguring, settling); while it comes back showing idle or
+        done (it was busy and has not seen the run yet) the hold waits for that. If it comes
+        back in a fault (a restarted manager faults when it finds the planner in a run), the
+        episode becomes the fault's: only its reset resumes. Phase and hold are read at the
+        end of the committed future: what the commands already sent will make them.
         """
         core = self.core
         now = self.now_ns()
@@ -198,12 +228,12 @@ class TrajectoryPlanner(ParamNode):
             why = f'the redundancy manager is in {self.manager_state.split(" |")[0]}'
         silent = self.manager_hold.startswith('no /redundancy')
         if not why:
-            running = self.manager_state.split(' ')[0] in ('moving', 'reconfiguring',
-                                                           'settling')
-            if self.manager_held and silent and core.held:
+            running = self.manager_state.split(' ')[0] in ('planning', 'moving',
+                                                           'reconfiguring', 'settling')
+            if self.manager_held and silent and core.held_ahead(now):
                 if not running:
                     return                   # back, but not executing the run yet: wait
-                _, text = core.hold(False)       # it was only late, not in fault: go on
+                _, text = self.command(core.hold(False, now))   # only late, not in fault
                 self.get_logger().warning(f'the redundancy manager is back ('
                                           f'{self.manager_state.split(" strategy=")[0]}): '
                                           f'resume ({text})')
@@ -214,47 +244,47 @@ class TrajectoryPlanner(ParamNode):
         if self.manager_hold:
             return                    # this episode is handled (held, or already held)
         self.manager_hold = why
-        if not core.handshake or core.phase in (IDLE, DONE) or core.held:
+        if not core.handshake or core.phase_ahead(now) in (IDLE, DONE) or core.held_ahead(now):
             return
-        _, text = core.hold(True)
+        _, text = self.command(core.hold(True, now))
         self.manager_held = True
         self.get_logger().error(f'{why}: hold ({text})')
-        self.publish_status(DiagnosticStatus.ERROR[0], f'{why}: held', {'state': core.state})
+        self.publish_status(DiagnosticStatus.ERROR[0], f'{why}: held',
+                            {'state': core.state_at(now)})
 
     def on_start(self, request, response):
         """Start the loaded trajectory."""
-        response.success, response.message = self.core.start()
+        response.success, response.message = self.command(self.core.start(self.now_ns()))
         self.get_logger().info(f'start: {response.message}')
-        self.publish_state()
         return response
 
     def on_hold(self, request, response):
         """Hold (true) or resume (false)."""
-        response.success, response.message = self.core.hold(bool(request.data))
+        response.success, response.message = self.command(
+            self.core.hold(bool(request.data), self.now_ns()))
         self.get_logger().info(f'hold {request.data}: {response.message}')
         return response
 
     def on_continue(self, request, response):
         """Grant the vertex waited at."""
-        response.success, response.message = self.core.continue_()
-        self.publish_state()
+        response.success, response.message = self.command(self.core.continue_(self.now_ns()))
         return response
 
     def on_pass_next(self, request, response):
         """Grant the next vertex in advance."""
-        response.success, response.message = self.core.pass_next()
+        response.success, response.message = self.command(self.core.pass_next(self.now_ns()))
         return response
 
     def publish_diagnostics(self):
         """Publish the planner's diagnostics."""
-        tt = self.tick_times[-501:]
-        rate = (len(tt) - 1) / (tt[-1] - tt[0]) if len(tt) > 2 and tt[-1] > tt[0] else 0.0
+        now = self.now_ns()
+        _, _, tau, state = self.core.sample_at(now)
         traj = self.core.trajectory
-        self.publish_status(DiagnosticStatus.OK[0], self.core.state, {
-            'state': self.core.state, 'trajectory': traj.name,
-            'duration_s': traj.duration, 'motion_time_s': self.core.t_motion,
-            'rate_hz_set': self.get_parameter('rate_hz').value, 'rate_hz_achieved': rate,
-            'ticks': self.ticks, 'last_stamp_ns': self.last_stamp,
+        self.publish_status(DiagnosticStatus.OK[0], state, {
+            'state': state, 'trajectory': traj.name, 'duration_s': traj.duration,
+            'motion_time_s': tau, 'trajectories_published': self.published,
+            'samples_published': self.samples,
+            'committed_until_ns': int(self.core.fut.t_ns[-1]),
             'vertex_handshake': self.core.handshake})
 
 

@@ -7,7 +7,6 @@ Used by the main job (rrr-mock-run), the benchmark and the node tests. The spinn
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Callable, Dict, Optional
 
@@ -19,14 +18,19 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState, TimeReference
+from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
+from trajectory_msgs.msg import JointTrajectory
 
 from ..nodes.common import LATCHED_QOS
-from ..runtime.gates import JOINT_NAMES
-from ..runtime.messages import joint_values, planar, status_values, to_ns
+from ..runtime.messages import (joint_values, planar, status_values, to_ns,
+                                trajectory_samples)
 from ..runtime.summary import Recording
+from ..runtime.trajectory_gate import JOINT_NAMES
+
+EE_NAMES = ('x', 'y', 'phi', 'motion_time')
+TASK_NAMES = ('x', 'y', 'phi', 'delta')
 
 RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                         reliability=ReliabilityPolicy.RELIABLE,
@@ -49,13 +53,15 @@ class Monitor(Node):
         self.seen = set()            # topics received at least once
         sub = self.create_subscription
         sub(PoseStamped, '/ee_pose_setpoint', self.on_setpoint, RECORD_QOS)
-        sub(TimeReference, '/trajectory_planner/clock', self.on_tick, RECORD_QOS)
-        sub(JointState, '/delta_setpoint', self.on_delta, RECORD_QOS)
+        sub(JointState, '/actuator_setpoints', self.on_actuator_setpoint, RECORD_QOS)
+        sub(JointTrajectory, '/ee_trajectory', self.on_ee, RECORD_QOS, raw=True)
+        sub(JointTrajectory, '/task_trajectory', self.on_task, RECORD_QOS, raw=True)
         if record_measured:
             sub(PoseStamped, '/ee_pose_measured', self.on_measured, RECORD_QOS)
             sub(JointState, '/joint_states', self.on_joints, RECORD_QOS)
         if record_commands:
-            sub(JointState, '/actuator_setpoints', self.on_command, RECORD_QOS)
+            sub(JointTrajectory, '/actuator_trajectory', self.on_actuators, RECORD_QOS,
+                raw=True)
         sub(String, '/trajectory_planner/state', self.on_planner_state, LATCHED_QOS)
         sub(String, '/redundancy_manager/state', self.on_manager_state, LATCHED_QOS)
         sub(DiagnosticArray, '/diagnostics', self.on_diagnostics, 50)
@@ -64,23 +70,38 @@ class Monitor(Node):
         self.param_clients = {}
 
     def on_setpoint(self, msg):
-        """Record a pose setpoint."""
+        """Note the pose monitor stream."""
         self.seen.add('setpoint')
-        if self.recording:
-            self.rec.setpoints.append((to_ns(msg.header.stamp), *planar(msg.pose)))
 
-    def on_tick(self, msg):
-        """Record a motion clock tick."""
-        self.seen.add('ticks')
-        if self.recording:
-            self.rec.ticks.append((to_ns(msg.header.stamp), to_ns(msg.time_ref) * 1e-9, 0,
-                                   msg.source))
+    def on_actuator_setpoint(self, msg):
+        """Note the actuator monitor stream."""
+        self.seen.add('actuator_setpoint')
 
-    def on_delta(self, msg):
-        """Record a delta setpoint."""
-        v = joint_values(msg, ('delta',))
-        if self.recording and v:
-            self.rec.deltas.append((to_ns(msg.header.stamp), *v['delta']))
+    def _trajectory(self, msg, names, timeline, topic):
+        if not self.recording:
+            return
+        now = time.time_ns()
+        try:
+            t, v = trajectory_samples(msg, names, now)
+        except ValueError:
+            return
+        timeline.add(t, v)
+        self.rec.arrivals.setdefault(topic, []).append((now, int(t[0])))
+
+    def on_ee(self, msg):
+        """Record the planner's poses."""
+        self.seen.add('ee_trajectory')
+        self._trajectory(msg, EE_NAMES, self.rec.poses, 'ee')
+
+    def on_task(self, msg):
+        """Record the manager's poses with delta."""
+        self.seen.add('task_trajectory')
+        self._trajectory(msg, TASK_NAMES, self.rec.task, 'task')
+
+    def on_actuators(self, msg):
+        """Record kinematics' actuator positions."""
+        self.seen.add('actuator_trajectory')
+        self._trajectory(msg, JOINT_NAMES, self.rec.commands, 'actuator')
 
     def on_measured(self, msg):
         """Record a measured pose."""
@@ -97,14 +118,6 @@ class Monitor(Node):
             if self.record_commands:
                 self.rec.positions.append((to_ns(msg.header.stamp),
                                            *[v[n][0] for n in JOINT_NAMES]))
-
-    def on_command(self, msg):
-        """Record an actuator setpoint (all four positions, by name)."""
-        self.seen.add('commands')
-        v = joint_values(msg, JOINT_NAMES)
-        if self.recording:
-            q = [v[n][0] for n in JOINT_NAMES] if v else [math.nan] * 4
-            self.rec.commands.append((to_ns(msg.header.stamp), *q))
 
     def on_planner_state(self, msg):
         """Track the planner's state."""
@@ -172,9 +185,8 @@ class Session:
 
     def wait_ready(self, timeout=30.0):
         """Wait until the planner and the manager are up and every stream is received."""
-        want = {'setpoint', 'ticks'} | ({'measured', 'joints'} if self.mon.record_measured
-                                        else set()) | \
-            ({'commands'} if self.mon.record_commands else set())
+        want = {'setpoint', 'actuator_setpoint', 'ee_trajectory', 'task_trajectory'} | (
+            {'measured', 'joints'} if self.mon.record_measured else set())
         self.spin_until(lambda: self.mon.planner_state is not None and
                         self.mon.manager_state is not None and
                         not self.mon.manager_state.startswith('waiting_for') and
@@ -219,33 +231,14 @@ class Session:
             during(self)
 
         rec = self.mon.rec
-        active = ('waiting_at_vertex', 'running', 'holding', 'held')
-        first = []
+        n0 = len(rec.planner_states)
 
         def done():
-            # the recorded stream itself reached the end of this run (ticks queued before the
-            # start, e.g. of the previous run's end, do not count)
-            if not first:
-                for t in rec.ticks:
-                    if t[3].split()[0] in active:
-                        first.append(t[0])
-                        break
-            return (first and rec.ticks[-1][3].startswith('done ')) or \
+            return any(st.startswith('done') for _, st in rec.planner_states[n0:]) or \
                 (self.mon.manager_state or '').startswith('fault')
         self.spin_until(done, timeout, 'the run to finish')
-        # drain: every stream caught up with the end of the run (bounded), then a little more
-        end = rec.ticks[-1][0]
-        streams = [rec.setpoints, rec.deltas] + ([rec.measured, rec.joints]
-                                                 if self.mon.record_measured else [])
-        deadline = time.monotonic() + 5.0
-        while time.monotonic() < deadline and \
-                not all(x and max(v[0] for v in x[-50:]) >= end for x in streams):
-            self.executor.spin_once(timeout_sec=0.01)
-        self.spin_for(0.2)
+        self.spin_for(0.5)                   # the measurements of the final rest
         self.mon.recording = False
-        if first:                            # drop what was queued before the start
-            for name in ('setpoints', 'ticks', 'deltas', 'measured', 'joints'):
-                setattr(rec, name, [x for x in getattr(rec, name) if x[0] >= first[0]])
         return self.mon.rec
 
     def diagnostics(self, node: str):

@@ -126,6 +126,11 @@ def remove_unused_segments(before):
     return removed
 
 
+#: the mock driver, standing in for controller_manager, takes kinematics' trajectories on
+#: its JTC topic when no hardware_interface sits between them
+MOCK_DIRECT = ('-r', '/joint_trajectory_controller/joint_trajectory:=/actuator_trajectory')
+
+
 class ProcessGroup:
     """Node processes started together, stopped and cleaned up together."""
 
@@ -140,22 +145,31 @@ class ProcessGroup:
         self.logs = {}
         self.killed: List[subprocess.Popen] = []
 
-    def start(self, node: str, params=None, params_file=None, extra=()):
-        """Start one node (a key of NODE_MODULES) as its own process."""
+    def start(self, node: str, params=None, params_file=None, extra=None, name=None):
+        """
+        Start one node (a key of NODE_MODULES) as its own process.
+
+        ``extra``: more ``--ros-args`` arguments; by default :data:`MOCK_DIRECT` for the
+        mock driver, nothing for the others. ``name``: of the process here (its log file),
+        when two run the same node (default ``node``).
+        """
+        name = name or node
+        if extra is None:
+            extra = MOCK_DIRECT if node == 'mock_driver' else ()
         cmd = [sys.executable, '-m', NODE_MODULES[node], *ros_args(params, params_file),
                *extra]
         out = subprocess.DEVNULL
         if self.log_dir is not None:
             self.log_dir.mkdir(parents=True, exist_ok=True)
-            path = self.log_dir / f'{node}.log'
+            path = self.log_dir / f'{name}.log'
             out = open(path, 'a', encoding='utf-8')      # a restarted node appends
-            self.logs[node] = path
+            self.logs[name] = path
         proc = subprocess.Popen(cmd, env=self.env, stdin=subprocess.DEVNULL, stdout=out,
                                 stderr=subprocess.STDOUT, start_new_session=True)
         if out is not subprocess.DEVNULL:
             out.close()
         self.procs.append(proc)
-        self.names.append(node)
+        self.names.append(name)
         return proc
 
     def kill(self, node: str, sig: int = signal.SIGKILL, timeout: float = 5.0) -> int:

@@ -9,7 +9,7 @@ held (pose held during reconfigurations, delta within its limits, measured error
 first-order bound plus 10 %), 1 otherwise, 2 on bad options.
 
     rrr-mock-run [--trajectory t_I] [--phi-deg 0] [--strategy discrete] [--duration 1.5]
-                 [--rate 500] [--in-process] [--timeout 60] [--domain-id N] [--log-dir DIR]
+                 [--in-process] [--timeout 60] [--domain-id N] [--log-dir DIR]
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import math
 import sys
 import tempfile
 
-from .processes import local_ros_environment, ProcessGroup
+from .processes import local_ros_environment, MOCK_DIRECT, ProcessGroup
 from ..config import config_file
 
 MARGIN = 1.1
@@ -31,12 +31,11 @@ def node_params(args, traj):
     v0 = traj.vertices[0]
     return {
         'trajectory_planner': {'trajectory': args.trajectory, 'phi': phi,
-                               'duration': args.duration, 'rate_hz': args.rate,
+                               'duration': args.duration,
                                'trajectories_file': args.trajectories_file or ''},
         'redundancy_manager': {'strategy': args.strategy},
         'kinematics': {},
-        'mock_driver': {'initial_pose': [float(v0[0]), float(v0[1]), phi],
-                        'rate_hz': args.mock_rate},
+        'mock_driver': {'initial_pose': [float(v0[0]), float(v0[1]), phi]},
     }
 
 
@@ -48,8 +47,6 @@ def parse(argv=None):
     p.add_argument('--phi-deg', type=float, default=0.0, help='orientation (deg)')
     p.add_argument('--strategy', default='discrete', help='redundancy strategy')
     p.add_argument('--duration', type=float, default=1.5, help='motion time (s)')
-    p.add_argument('--rate', type=float, default=500.0, help='setpoint rate (Hz)')
-    p.add_argument('--mock-rate', type=float, default=250.0, help='mock driver rate (Hz)')
     p.add_argument('--in-process', action='store_true',
                    help='run all nodes in this process (one executor)')
     p.add_argument('--timeout', type=float, default=60.0, help='give up after (s)')
@@ -99,7 +96,8 @@ def run_job(args, out=sys.stdout):
             executor = SingleThreadedExecutor()
             for name, cls in classes.items():
                 over = [Parameter(k, value=v) for k, v in params[name].items()]
-                node = cls(parameter_overrides=over)
+                node = cls(parameter_overrides=over, cli_args=[
+                    '--ros-args', *MOCK_DIRECT] if name == 'mock_driver' else None)
                 nodes.append(node)
                 executor.add_node(node)
         else:
@@ -123,9 +121,9 @@ def run_job(args, out=sys.stdout):
         from ..mechanism import Mechanism
         from ..runtime.summary import analyze, table
         mech = Mechanism.from_yaml(config_file('mechanism.yaml'))
-        summary = analyze(rec, mech, DeltaActuator.for_mechanism(mech))
+        summary = analyze(rec, mech, DeltaActuator.for_mechanism(mech), traj.vertex_times)
         print(f'## rrr-mock-run: {args.trajectory}, phi = {args.phi_deg:g} deg, '
-              f'{args.duration:g} s, {args.rate:g} Hz, '
+              f'{args.duration:g} s, '
               f'{"one process" if args.in_process else "one process per node"}\n', file=out)
         print(table(summary, args.strategy, prediction), file=out)
         ok = (summary.completed and
