@@ -1,145 +1,199 @@
 """
-Benchmark of the node suite at a 1 kHz setpoint rate, one OS process per node.
+Benchmark of the node suite on the trajectory plane: back-to-back runs with the mock.
 
-For each strategy: t_I over a whole trajectory (1.5 s motion), planner at ``--rate`` Hz
-(default 1000), mock driver at ``--mock-rate`` (default 250; it only simulates and publishes
-the measurements, commands are taken on arrival). Measures
+The four nodes run as their own processes with their defaults (1 ms samples, 200 ms
+preview, chunks at 10 Hz and after every command, 100 Hz monitor streams, the mock at
+1 kHz in 10 ms batches), plus an idle rclpy node as the reference of what a process costs
+doing nothing. The benchmark process starts t_I again as soon as a run is done, cycling
+through ``--strategies``, for ``--seconds`` s (60 s by default; 600 s for the 10-minute
+soak), and reads everything else from /diagnostics. Prints a Markdown table of
 
-* setpoints lost between the planner and the mock driver: the pose setpoints the planner
-  published during the run (counted by a lean monitor) against the distinct command stamps
-  the mock driver received (its diagnostics; a refusal of the kinematics gate counts as
-  lost);
-* latency from the /ee_pose_setpoint stamp to the receipt of the matching /actuator_setpoints
-  in the mock driver (p50, p99, max; measured by the mock driver itself, the first command of
-  each stamp), and the same at the lean monitor process;
-* CPU per node process (user + system time over the run's wall time, % of one core).
+* CPU of each process over the whole loop (user + system time over wall time, % of one
+  core; the manager's with its planning worker process) and their sum;
+* resident memory growth of each process from the end of the first run to the end;
+* runs completed, faults, and what was lost: task or actuator trajectories refused
+  (kinematics, mock), trajectories published by kinematics and not received by the mock,
+  samples the manager dropped as already past, mock limit events;
+* trajectories that arrived at the mock after their first point ("late") and the lead
+  time (arrival before the first point) p1 / p50 / min.
 
-Prints a Markdown table. Run: ``.venv/bin/python benchmarks/bench_nodes.py [--rate 1000]
-[--strategies discrete continuous] [--duration 1.5]`` (sets LOCALHOST discovery and a random
-ROS_DOMAIN_ID unless given).
+Run: ``.venv/bin/python benchmarks/bench_nodes.py [--seconds 60] [--strategies discrete
+continuous]`` (LOCALHOST discovery and a random ROS_DOMAIN_ID unless set).
 """
 
 import argparse
+import json
 import os
+import subprocess
 import sys
 import tempfile
 import time
 
-import numpy as np
-from rrr_redundancy.testing.processes import cpu_seconds, local_ros_environment, ProcessGroup
+from rrr_redundancy.testing.processes import (cpu_seconds, local_ros_environment,
+                                              ProcessGroup, rss_mb)
+
+NODES = ('trajectory_planner', 'redundancy_manager', 'kinematics', 'mock_driver')
+IDLE = ('import rclpy, rclpy.executors\nrclpy.init()\nn = rclpy.create_node("bench_idle")\n'
+        'try:\n    rclpy.spin(n)\nexcept (KeyboardInterrupt, '
+        'rclpy.executors.ExternalShutdownException):\n    pass\n')
+
+
+def _tree_cpu(pid: int) -> float:
+    """Return the CPU seconds of a process and of its live children (the planning worker)."""
+    total = cpu_seconds(pid)
+    try:
+        with open(f'/proc/{pid}/task/{pid}/children', encoding='utf-8') as fh:
+            kids = [int(k) for k in fh.read().split()]
+    except OSError:
+        kids = []
+    for k in kids:
+        try:
+            total += cpu_seconds(k)
+        except OSError:
+            pass
+    return total
+
+
+def _diag(mon, node, key, default='nan'):
+    return mon.diag.get(node, {}).get(key, default)
 
 
 def main(argv=None):
     """Run the benchmark and print the table."""
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    p.add_argument('--rate', type=float, default=1000.0)
-    p.add_argument('--mock-rate', type=float, default=250.0)
-    p.add_argument('--duration', type=float, default=1.5)
-    p.add_argument('--strategies', nargs='+', default=['discrete', 'continuous'])
-    p.add_argument('--no-monitor', action='store_true',
-                   help='no monitor subscriptions to the 1 kHz streams (one consumer less on '
-                        'the two cores): latency from the mock driver only, no loss count')
+    p.add_argument('--seconds', type=float, default=60.0, help='length of the loop (s)')
+    p.add_argument('--duration', type=float, default=1.5, help='motion time of t_I (s)')
+    p.add_argument('--strategies', nargs='+',
+                   default=['discrete', 'continuous', 'semi_continuous_optimal'])
+    p.add_argument('--json', help='also write the figures to this JSON file')
     args = p.parse_args(argv)
     local_ros_environment('bench-nodes-log-')
 
     from bench_monitor import LeanMonitor
-    from geometry_msgs.msg import PoseStamped
     import rclpy
-    from sensor_msgs.msg import JointState
     from std_srvs.srv import Trigger
 
     from rrr_redundancy.config import config_file
-    from rrr_redundancy.testing.monitor import RECORD_QOS
-    from rrr_redundancy.runtime.messages import to_ns
     from rrr_redundancy.trajectories import load_trajectories
 
     traj = load_trajectories(config_file('trajectories.yaml'), phi=0.0,
                              duration=args.duration)['t_I']
     v0 = traj.vertices[0]
     group = ProcessGroup(log_dir=tempfile.mkdtemp(prefix='bench-nodes-'))
-    names = ('mock_driver', 'kinematics', 'redundancy_manager', 'trajectory_planner')
-    params = {'mock_driver': {'rate_hz': args.mock_rate,
-                              'initial_pose': [float(v0[0]), float(v0[1]), 0.0]},
+    params = {'mock_driver': {'initial_pose': [float(v0[0]), float(v0[1]), 0.0]},
               'kinematics': {}, 'redundancy_manager': {'strategy': args.strategies[0]},
-              'trajectory_planner': {'rate_hz': args.rate, 'duration': args.duration}}
-    rows = []
+              'trajectory_planner': {'duration': args.duration}}
     rclpy.init()
-    mon = None
+    mon = idle = None
+    runs = faults = 0
     try:
-        for n in names:
+        for n in reversed(NODES):
             group.start(n, params[n])
+        idle = subprocess.Popen([sys.executable, '-c', IDLE], env=group.env,
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
         mon = LeanMonitor('bench_nodes', group)
-        node = mon.node
-        st = {'rec': False, 'poses': [], 'acts': {}}
-
-        def on_pose(msg):
-            if st['rec']:
-                st['poses'].append(to_ns(msg.header.stamp))
-
-        def on_act(msg):
-            if st['rec']:
-                st['acts'].setdefault(to_ns(msg.header.stamp), time.time_ns())
-        if not args.no_monitor:
-            node.create_subscription(PoseStamped, '/ee_pose_setpoint', on_pose, RECORD_QOS)
-            node.create_subscription(JointState, '/actuator_setpoints', on_act, RECORD_QOS)
-        start = node.create_client(Trigger, '/trajectory_planner/start')
-        reset = node.create_client(Trigger, '/mock_driver/reset_statistics')
-        spin_until, call = mon.spin_until, mon.call
-        spin_until(lambda: mon.planner is not None and 'mock_driver' in mon.diag, 30.0,
-                   'the suite')
+        start = mon.node.create_client(Trigger, '/trajectory_planner/start')
+        mon.spin_until(lambda: mon.planner is not None and 'mock_driver' in mon.diag, 30.0,
+                       'the suite')
         pids = dict(zip(group.names, (pr.pid for pr in group.procs)))
-        for strategy in args.strategies:
-            assert mon.set_parameter('redundancy_manager', 'strategy', strategy)[0]
-            spin_until(lambda: mon.planner.split()[0] in ('idle', 'done'), 30.0, 'idle')
-            deadline = time.monotonic() + 1.0
-            spin_until(lambda: time.monotonic() > deadline, 2.0, 'settle')
-            call(reset, Trigger.Request())
-            st['poses'].clear()
-            st['acts'].clear()
-            st['rec'] = True
-            cpu0 = {n: cpu_seconds(pid) for n, pid in pids.items()}
-            t0 = time.monotonic()
-            assert call(start, Trigger.Request()).success
-            spin_until(lambda: mon.planner.startswith('running'), 30.0, 'running')
-            spin_until(lambda: mon.planner == 'done', 60.0, 'done')
-            wall = time.monotonic() - t0
-            cpu = {n: 100.0 * (cpu_seconds(pid) - cpu0[n]) / wall for n, pid in pids.items()}
-            deadline = time.monotonic() + 0.3
-            spin_until(lambda: time.monotonic() > deadline, 2.0, 'tail')
-            st['rec'] = False
-            n_poses = len(st['poses'])
-            mon.diag.pop('mock_driver', None)
-            spin_until(lambda: 'mock_driver' in mon.diag, 5.0, 'mock diagnostics')
-            md = mon.diag['mock_driver']
-            lat = np.array([(st['acts'][s] - s) * 1e-6 for s in st['poses'] if s in st['acts']])
-            at_monitor = (n_poses - len(lat), np.percentile(lat, 50), np.percentile(lat, 99)) \
-                if len(lat) else None
-            rows.append((strategy, n_poses, int(md['command_stamps']), at_monitor,
-                         float(md['latency_ms_p50']), float(md['latency_ms_p99']),
-                         float(md['latency_ms_max']), cpu, wall))
+        pids['idle rclpy node'] = idle.pid
+
+        def one_run(strategy):
+            nonlocal runs, faults
+            ok, why = mon.set_parameter('redundancy_manager', 'strategy', strategy)
+            assert ok, why
+            mon.spin_until(lambda: mon.planner.split()[0] in ('idle', 'done'), 30.0, 'idle')
+            res = mon.call(start, Trigger.Request())
+            assert res.success, res.message
+            mon.spin_until(lambda: mon.planner.split()[0] not in ('idle', 'done'), 10.0,
+                           'the start')
+            mon.spin_until(lambda: mon.planner == 'done' or mon.planner.startswith('held'),
+                           60.0, 'the end of the run')
+            if mon.planner != 'done':                  # only a fault holds the planner here
+                faults += 1
+                raise RuntimeError(f'the run stopped: {mon.planner}\n{group.tail()}')
+            runs += 1
+
+        for strategy in args.strategies:                     # warm-up, not counted
+            one_run(strategy)
+        runs = 0
+        cpu0 = {n: _tree_cpu(pid) for n, pid in pids.items()}
+        rss0 = {n: rss_mb(pid) for n, pid in pids.items()}
+        t0 = time.monotonic()
+        i = 0
+        while time.monotonic() - t0 < args.seconds:
+            one_run(args.strategies[i % len(args.strategies)])
+            i += 1
+        wall = time.monotonic() - t0
+        cpu = {n: 100.0 * (_tree_cpu(pid) - cpu0[n]) / wall for n, pid in pids.items()}
+        rss = {n: rss_mb(pid) - rss0[n] for n, pid in pids.items()}
+        # quiet: without the planner nothing flows, so the counts of every hop compare
+        group.kill('trajectory_planner')
+        quiet = time.monotonic() + 1.5
+        mon.spin_until(lambda: time.monotonic() > quiet, 5.0, 'the quiet')
+        for n in NODES[1:]:                                   # fresh diagnostics
+            mon.diag.pop(n, None)
+        mon.spin_until(lambda: all(n in mon.diag for n in NODES[1:]), 5.0,
+                       'the diagnostics')
     finally:
         if mon is not None:
             mon.close()
+        if idle is not None:
+            idle.terminate()
+            idle.wait(10)
         rclpy.try_shutdown()
         group.stop()
-        group.cleanup_shm()           # this process's own segments, unmapped by now
+        group.cleanup_shm()
 
-    print(f'## Node suite: planner at {args.rate:g} Hz, mock driver at {args.mock_rate:g} Hz, '
-          f't_I, {args.duration:g} s motion, one process per node ({os.cpu_count()} cores)\n')
-    print('| strategy | pose setpoints | command stamps at mock_driver | lost at monitor | '
-          'latency at mock p50 / p99 / max [ms] | at monitor p50 / p99 [ms] | '
-          'CPU planner / manager / kinematics / mock [% of a core] | run [s] |')
-    print('|---|---:|---:|---:|---|---|---|---:|')
-    for s, n, stamps, at_monitor, p50, p99, mx, cpu, wall in rows:
-        c = ' / '.join(f'{cpu[k]:.0f}' for k in (
-            'trajectory_planner', 'redundancy_manager', 'kinematics', 'mock_driver'))
-        lost, at_mon = (f'{at_monitor[0]}', f'{at_monitor[1]:.3f} / {at_monitor[2]:.3f}') \
-            if at_monitor else ('-', '-')
-        print(f'| {s} | {n or "-"} | {stamps} | {lost} | {p50:.3f} / {p99:.3f} / {mx:.3f} | '
-              f'{at_mon} | {c} | {wall:.2f} |')
-    print('\ncommand stamps at mock_driver count from the reset before the start to the end of '
-          'the run plus the time to read its diagnostics (it keeps receiving the final pose), '
-          'so it can exceed the pose setpoints counted during the run.')
+    def d(node, key):
+        return _diag(mon, node, key)
+    print(f'## Node suite, trajectory plane: {runs} runs of t_I ({args.duration:g} s motion; '
+          f'{", ".join(args.strategies)}) back to back in {wall:.0f} s, one process per '
+          f'node ({os.cpu_count()} cores)\n')
+    print('| process | CPU [% of a core] | memory growth [MB] |')
+    print('|---|---:|---:|')
+    for n in (*NODES, 'idle rclpy node'):
+        print(f'| {n} | {cpu[n]:.1f} | {rss[n]:+.1f} |')
+    print(f'| **the four nodes** | **{sum(cpu[n] for n in NODES):.1f}** | |\n')
+    lost = (int(d('redundancy_manager', 'trajectories_published')) -
+            int(d('kinematics', 'trajectories_received')),
+            int(d('kinematics', 'trajectories_published')) + int(d('kinematics', 'stops')) -
+            int(d('mock_driver', 'trajectories_received')))
+    print('| runs | faults | refused: manager / kinematics / mock | not received: kinematics / '
+          'mock | samples dropped by the manager | mock limit events | late at the mock '
+          '| lead p1 / p50 / min [ms] |')
+    print('|---:|---:|---|---|---:|---:|---:|---|')
+    print(f'| {runs} | {faults} | {d("redundancy_manager", "refused_trajectories")} / '
+          f'{d("kinematics", "refused")} / {d("mock_driver", "trajectories_rejected")} | '
+          f'{lost[0]} / {lost[1]} | '
+          f'{d("redundancy_manager", "dropped_samples")} | {d("mock_driver", "limit_events")} '
+          f'| {d("mock_driver", "late")} | {float(d("mock_driver", "lead_ms_p1")):.1f} / '
+          f'{float(d("mock_driver", "lead_ms_p50")):.1f} / '
+          f'{float(d("mock_driver", "lead_ms_min")):.1f} |')
+    print(f"\ntrajectories: planner {d('trajectory_planner', 'trajectories_published')}, manager "
+          f"{d('redundancy_manager', 'trajectories_received')} received / "
+          f"{d('redundancy_manager', 'trajectories_published')} published, kinematics "
+          f"{d('kinematics', 'trajectories_received')} received / "
+          f"{d('kinematics', 'trajectories_published')} published, mock "
+          f"{d('mock_driver', 'trajectories_received')} received")
+    print('\nCounts are over the whole life of the nodes (the warm-up runs included); CPU and '
+          'memory over the loop only.')
+    if args.json:
+        figures = {
+            'runs': runs, 'faults': faults, 'seconds': wall, 'cpu_percent': cpu,
+            'cpu_percent_nodes': sum(cpu[n] for n in NODES), 'rss_growth_mb': rss,
+            'refused': {'manager': int(d('redundancy_manager', 'refused_trajectories')),
+                        'kinematics': int(d('kinematics', 'refused')),
+                        'mock': int(d('mock_driver', 'trajectories_rejected'))},
+            'not_received': {'kinematics': lost[0], 'mock': lost[1]},
+            'dropped_samples': int(d('redundancy_manager', 'dropped_samples')),
+            'limit_events': int(d('mock_driver', 'limit_events')),
+            'late': int(d('mock_driver', 'late')),
+            'lead_ms': {k: float(d('mock_driver', f'lead_ms_{k}'))
+                        for k in ('p1', 'p50', 'min')}}
+        with open(args.json, 'w', encoding='utf-8') as fh:
+            json.dump(figures, fh, indent=1)
     return 0
 
 
