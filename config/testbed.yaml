@@ -42,5 +42,5 @@ hardware_interface:
     v_max: [20.0, 20.0, 20.0, 3.0]
     max_start_error: [0.02, 0.02, 0.02, 0.002]
     state_timeout: 0.1
-    starvation_margin: 0.05
+    starvation_margin: 0.02
     rate_hz: 1000.0                # forward_command_controller only

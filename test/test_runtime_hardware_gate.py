@@ -85,12 +85,12 @@ def test_the_state_watchdog_trips_and_latches(gate):
 
 def test_a_trajectory_running_out_in_motion_is_stopped_smoothly(gate):
     assert gate.check(_traj(10 * MS, n=60), 5 * MS)[0]         # ends at 69 ms, moving
-    assert gate.starving(10 * MS) is None                       # 59 ms left: not yet
-    t, q, v, a = gate.starving(30 * MS)
-    assert t[0] >= 50 * MS and np.all(np.diff(t) == MS)
+    assert gate.starving(40 * MS) is None                       # 29 ms left: not yet
+    t, q, v, a = gate.starving(52 * MS)
+    assert t[0] >= 57 * MS and np.all(np.diff(t) == MS)
     assert np.allclose(v[-1], 0.0, atol=1e-9)                   # at rest at the end
     assert np.all(np.diff(q[:, 0]) >= 0.0)                       # along its own path
-    assert gate.starving(31 * MS) is None and gate.stops == 1   # once
+    assert gate.starving(53 * MS) is None and gate.stops == 1   # once
 
 
 def test_watchdog():

@@ -86,3 +86,17 @@ def test_a_chunk_after_a_long_gap_still_joins_and_keeps_the_turns():
     assert res.ok and np.allclose(res.q[0], first.q[-1], rtol=0, atol=1e-12)
     jump = gate.check(later + 10 * MS, np.tile(p0 + [0.05, 0, 0], (10, 1)), np.zeros(10))
     assert not jump.ok and 'join' in jump.reason
+
+
+def test_a_smooth_stop_keeps_delta_within_its_acceleration_limit():
+    from rrr_redundancy.runtime.timeline import Timeline
+    from rrr_redundancy.runtime.trajectory_gate import smooth_stop
+    tl = Timeline(4)
+    t = MS * np.arange(1000, dtype=np.int64)
+    q = np.zeros((1000, 4))
+    q[:, 3] = 3.0 * t * 1e-9 - 0.5                  # delta at 3 m/s
+    tl.add(t, q)
+    ts, qs = smooth_stop(tl, 100 * MS, 0.1, a_max=A_MAX)
+    a = np.diff(qs[:, 3], 2) / 1e-6
+    assert np.max(np.abs(a)) <= A_MAX[3] * 1.01
+    assert qs[-1, 3] == qs[-2, 3]                    # at rest

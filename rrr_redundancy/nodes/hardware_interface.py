@@ -73,9 +73,9 @@ class HardwareInterface(ParamNode):
                                read_only=True)
         state_to = self.param('state_timeout', 0.1, 'state watchdog (s)', 0.001, 10.0,
                               read_only=True)
-        margin = self.param('starvation_margin', 0.05, 'stop smoothly when the trajectory in '
-                            'effect ends within this (s) in motion', 0.001, 1.0,
-                            read_only=True)
+        margin = self.param('starvation_margin', 0.02, 'stop smoothly when the trajectory in '
+                            'effect ends within this (s) in motion (kinematics keeps at least '
+                            'its min_lead_time ahead)', 0.001, 1.0, read_only=True)
         rate = self.param('rate_hz', 1000.0, 'forward_command_controller: command rate (Hz)',
                           1.0, 10000.0, read_only=True)
         # everything here is in the order of ``joints`` (trajectory_names[i] is joints[i])

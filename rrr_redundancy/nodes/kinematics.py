@@ -156,7 +156,7 @@ class Kinematics(ParamNode):
         if self.stopped:
             return
         t0 = grid_ceil(now + self.lead_ns, 1_000_000)
-        out = smooth_stop(self.gate.published, t0, self.stop_ramp)
+        out = smooth_stop(self.gate.published, t0, self.stop_ramp, a_max=self.gate.a_max)
         self.stopped = why
         if out is None:
             return

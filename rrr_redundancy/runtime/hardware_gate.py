@@ -39,8 +39,8 @@ class HardwareGate:
     def __init__(self, lower: Sequence[float], upper: Sequence[float],
                  v_max: Sequence[float], state_timeout: float = 0.1,
                  max_start_error: Optional[Sequence[float]] = None, join_slack: float = 2e-3,
-                 starvation_margin: float = 0.05, stop_ramp_time: float = 0.1,
-                 lead_ns: int = 20_000_000, names: Sequence[str] = JOINT_NAMES):
+                 starvation_margin: float = 0.02, stop_ramp_time: float = 0.1,
+                 lead_ns: int = 5_000_000, names: Sequence[str] = JOINT_NAMES):
         self.names = tuple(names)              # the joints, in the order of every array
         self.lower = np.asarray(lower, dtype=float)
         self.upper = np.asarray(upper, dtype=float)

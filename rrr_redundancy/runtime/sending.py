@@ -28,7 +28,10 @@ from typing import NamedTuple, Optional
 import numpy as np
 
 from .timeline import Timeline
-from .trajectory_gate import derivatives, first_point
+from .trajectory_gate import ACCELERATION_CHANGE, derivatives, first_point
+
+#: a change of delta's acceleration (m/s^2) beyond the rounding of the differences
+ATOL = ACCELERATION_CHANGE
 
 
 class Send(NamedTuple):
@@ -43,10 +46,9 @@ class Send(NamedTuple):
 class Sender:
     """The policy above; :meth:`due` is called on every new checked trajectory and tick."""
 
-    def __init__(self, min_lead_ns: int, tick_ns: int = 10_000_000, rtol: float = 1e-3):
+    def __init__(self, min_lead_ns: int, tick_ns: int = 10_000_000):
         self.min_lead_ns = int(min_lead_ns)
         self.tick_ns = int(tick_ns)        # how often due() is called at least
-        self.rtol = rtol
         self.sent = Timeline(4, keep_ns=1_000_000_000)   # what the controller has
         self.first_ns = 0                  # the first point of the last trajectory sent
 
@@ -95,8 +97,8 @@ class Sender:
         if i >= len(tt):
             return None
         window = aa[m:i + 1, 3]
-        scale = max(float(np.max(np.abs(window))), 1e-12) if len(window) else 1.0
-        exact = len(window) == 0 or bool(np.all(np.abs(window - window[0]) <= self.rtol * scale))
+        # a change of acceleration, not the rounding of the differences (1e-12 m/s^2)
+        exact = len(window) == 0 or bool(np.all(np.abs(window - window[0]) <= ATOL))
         if not exact:
             # the last sample before the change, if that is not too soon; else the lead
             j = m + max(first_point(tt[m:], aa[m:, 3:], now_ns + self.min_lead_ns * 3 // 5,

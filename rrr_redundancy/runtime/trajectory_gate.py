@@ -28,6 +28,9 @@ from .timeline import Timeline
 JOINT_NAMES = ('theta_1', 'theta_2', 'theta_3', 'delta')
 #: relative tolerance of the velocity and acceleration checks (finite-difference rounding)
 RTOL = 1e-6
+#: an acceleration change (m/s^2, rad/s^2) that is not the rounding of second differences
+#: (about 1e-12 on the 1 ms grid); delta's moves switch by 15 m/s^2
+ACCELERATION_CHANGE = 1e-3
 
 
 def derivatives(t_ns: np.ndarray, q: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
@@ -166,21 +169,30 @@ class TrajectoryGate:
                           np.asarray(ev.dxy), np.asarray(ev.dphi))
 
 
-def smooth_stop(timeline: Timeline, t0_ns: int, ramp_time: float, dt_ns: int = 1_000_000):
+def smooth_stop(timeline: Timeline, t0_ns: int, ramp_time: float, dt_ns: int = 1_000_000,
+                a_max: Optional[Sequence[float]] = None):
     """
     Return (t_ns, q) of a stop along the trajectory in effect, from ``t0_ns`` on.
 
     The trajectory is re-timed with a time scaling that ramps from 1 to 0 with a smoothstep
     over ``ramp_time`` (s), so the motion stops on the same path (no new pose: the samples
-    were checked), with velocities scaled continuously to zero; the ramp is shortened when
-    the trajectory in effect ends sooner (it covers ``ramp_time / 2`` of it). Sampled
+    were checked), with velocities scaled continuously to zero. With ``a_max`` (per joint)
+    the ramp is at least long enough for the deceleration, 1.5 v / ramp at its peak; it is
+    shortened when the trajectory in effect ends sooner (it covers half the ramp of it),
+    where stopping late would mean the controller holding the end in motion. Sampled
     every ``dt_ns`` from ``t0_ns`` to the stop and one sample at rest after it; positions
     are linear between the timeline's samples. None when nothing is in effect after t0.
     """
     end = timeline.end_ns()
     if end is None or end <= t0_ns:
         return None
-    ramp = min(float(ramp_time), 2.0 * (end - t0_ns) * 1e-9)
+    ramp = float(ramp_time)
+    if a_max is not None:             # the deceleration 1.5 v / ramp within the limits
+        tw, qw = timeline.window(t0_ns - dt_ns, t0_ns + dt_ns + 1)
+        if len(tw) >= 2:
+            v = np.abs(np.diff(qw, axis=0)).max(axis=0) / (np.diff(tw).min() * 1e-9)
+            ramp = max(ramp, 1.05 * 1.5 * float(np.max(v / np.asarray(a_max, dtype=float))))
+    ramp = min(ramp, 2.0 * (end - t0_ns) * 1e-9)
     n = max(int(math.ceil(ramp * 1e9 / dt_ns)), 1)
     t = t0_ns + dt_ns * np.arange(n + 2, dtype=np.int64)
     u = np.clip((t - t0_ns) * 1e-9 / ramp, 0.0, 1.0) if ramp > 0 else np.ones(len(t))
@@ -192,7 +204,7 @@ def smooth_stop(timeline: Timeline, t0_ns: int, ramp_time: float, dt_ns: int = 1
 
 
 def first_point(t_ns: np.ndarray, a: np.ndarray, earliest_ns: int, wanted_ns: int,
-                rtol: float = 1e-3) -> int:
+                atol: float = None) -> int:
     """
     Return the index of the sample a trajectory sent to a JTC should start at.
 
@@ -210,8 +222,8 @@ def first_point(t_ns: np.ndarray, a: np.ndarray, earliest_ns: int, wanted_ns: in
     i = int(np.searchsorted(t_ns, wanted_ns))
     if i >= len(t_ns):
         return -1
-    scale = np.maximum(np.max(np.abs(a[:i + 1]), axis=0), 1e-12)
-    same = np.all(np.abs(a[:i + 1] - a[0]) <= rtol * scale, axis=1)
+    atol = ACCELERATION_CHANGE if atol is None else atol
+    same = np.all(np.abs(a[:i + 1] - a[0]) <= atol, axis=1)
     if same.all():
         return i
     j = int(np.argmin(same)) - 1          # the last sample before the first change
