@@ -298,3 +298,20 @@ def test_a_manager_started_during_a_run_faults_on_the_first_chunk(setup):
     assert ex.phase != 'fault'
     ex.on_chunk(core.chunk(300 * MS), 300 * MS)
     assert ex.phase == 'fault' and 'started during a run' in ex.fault
+    # and it commands no plan of its own: delta stays as measured on every sample
+    out = ex.task(300 * MS)
+    assert np.all(out.delta == 0.0)
+
+
+def test_a_refused_grant_is_not_asked_again_at_once(setup):
+    mech, act, traj = setup
+    ex = PlanExecutor(mech, act, 'continuous')
+    ex.set_trajectory(traj)
+    ex.on_measured(0.0, 0.0, 0)
+    ex.plan_now(0)
+    ex.phase, ex.segment, ex.passed, ex.want_grant = 'moving', 0, 0, 1
+    ex.grant_failed(1, 'not running: the planner is waiting_at_vertex 1')
+    assert ex.want_grant is None
+    ex.phase, ex.vertex, ex.want_grant = 'settling', 1, 1
+    ex.grant_failed(1, 'not waiting at a vertex: the planner is running 1')
+    assert ex.passed == 1 and ex.phase == 'moving'     # the late answer of a continue

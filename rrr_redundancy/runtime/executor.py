@@ -221,6 +221,7 @@ class PlanExecutor:
         reset of a hold in segment k).
         """
         same = self.plan_request is not None and \
+            self.plan_request.problem.trajectory is self.trajectory and \
             (self.plan_request.strategy, self.plan_request.start_segment,
              self.plan_request.delta) == (self.strategy, start_segment, float(delta))
         if not same:
@@ -240,8 +241,11 @@ class PlanExecutor:
             self.plan = None
             self._fault(f'plan refused: {result.error}')
             return
-        self.plan = result.plan
         k = req.start_segment
+        awaited = then is not None and self.phase == 'planning' and self.vertex == then[1]
+        if k > 0 and not awaited:
+            return                  # a replan the run no longer waits for (held, fault)
+        self.plan = result.plan
         if k == 0:
             self.segplans = {}
         self.segplans.update({sp.index: sp for sp in result.plan.segments})
@@ -253,9 +257,14 @@ class PlanExecutor:
         self.log.append(f'planned {req.strategy} from segment {k}: '
                         f'{result.plan.switches} switch(es), '
                         f'{result.plan.reconfiguration_time:.3f} s reconfiguring')
-        if then is None or self.phase != 'planning' or self.vertex != then[1]:
+        if not awaited:
             return                                  # no longer waited for (held, fault)
-        if then[0] == 'vertex':
+        if then[0] == 'vertex' and self.arrival_ns is None:
+            # held while planning: the plan waits for the arrival (the chunks show it)
+            self.phase, self.segment = 'moving', then[1] - 1
+            self.log.append(f'vertex {then[1]}: planned; the planner no longer arrives '
+                            f'(held), reconfiguration postponed')
+        elif then[0] == 'vertex':
             self._reconfigure_at(then[1], self.arrival_ns, now_ns)
         else:
             self._reset_held(then[1], then[2], now_ns)
@@ -391,9 +400,9 @@ class PlanExecutor:
         """Act on the arrival at vertex ``k`` at ``arrival_ns``: reconfigure or settle."""
         if k == 0:
             self._apply_pending('the start')
-        elif k - 1 in self.segplans:          # delta where segment k - 1 leaves it
+        elif k - 1 in self.segplans and not replan:   # where segment k - 1 leaves delta
             self.delta_cmd = float(self.segplans[k - 1].delta_at(
-                self.trajectory.durations[k - 1])[0])
+                self.trajectory.durations[k - 1])[0])    # (a reset keeps the measured one)
         changed = self._apply_pending(f'vertex {k}')
         stale = k == 0 and (self.plan is None or self.plan_delta0 != self.delta_cmd)
         self.vertex = self.segment = k
@@ -495,6 +504,9 @@ class PlanExecutor:
             self._fault(f'the manager started during a run (planner at motion time '
                         f'{float(chunk.tau[0]):.3f} s, {self.planner_state}); reset to '
                         f'recover')
+            # not this manager's run: no plan of its own applies; delta stays as measured
+            self.segplans, self.plan = {}, None
+            self.delta_cmd = self.target = float(self.measured[0])
         self._follow(chunk, now_ns)
         return self.task(now_ns)
 
@@ -542,7 +554,9 @@ class PlanExecutor:
             # a move already sent downstream goes on; one not sent yet may be moved
             not_started = self.move is None or \
                 self.move.t0_ns >= grid_ceil(now_ns + self.lead_ns, self.dt_ns)
-            if arrival is None and not_started:
+            if arrival is None and self.phase == 'planning':
+                self.arrival_ns = None              # the answer waits for the arrival
+            elif arrival is None and not_started:
                 self.log.append(f'vertex {v}: the planner no longer arrives (held); '
                                 f'reconfiguration postponed')
                 if self.move is not None and not self.segplans[v].reconfiguration.initial:
@@ -584,6 +598,11 @@ class PlanExecutor:
             m = seg == k
             delta[m] = sp.delta_at(local[m])[0]
         delta[seg < 0] = self.delta_cmd
+        if self.phase in ('planning', 'reconfiguring', 'settling') and not self.recovering:
+            # at the vertex being worked on: the commanded delta (the measured one after a
+            # reset), then the move
+            here = np.abs(tau - tv[self.vertex]) <= VERTEX_EPS
+            delta[here] = self.delta_cmd
         if self.move is not None:
             m = np.abs(tau - self.move.tau) <= VERTEX_EPS
             delta[m] = self.move.at(np.asarray(t_ns)[m])
@@ -677,10 +696,19 @@ class PlanExecutor:
                         f'{timeout:g} s')
 
     def grant_failed(self, vertex: int, message: str):
-        """Record a refused grant (a refused pre-grant is retried on the next chunk)."""
+        """
+        Record a refused grant; never ask again at once (no retry loop).
+
+        Already granted, or a continue refused because segment ``vertex`` already runs (an
+        answer that came late): granted. A grant in advance refused (the planner already
+        stops at the vertex, inside its lead): the vertex is handled on arrival, from the
+        chunks, as one that needs a stop.
+        """
         self.log.append(f'grant of vertex {vertex} refused: {message}')
-        if 'already granted' in message:
+        if 'already granted' in message or f'is running {vertex}' in message:
             self.granted_ok(vertex)
+        elif self.want_grant == vertex:
+            self.want_grant = None
 
     # ------------------------------------------------------------------ reporting
 
