@@ -98,3 +98,13 @@ def test_watchdog():
     assert w.age(0) == math.inf and w.expired(0)
     w.feed(1 * MS)
     assert not w.expired(400 * MS) and w.expired(502 * MS)
+
+
+def test_a_disable_or_a_fault_stops_what_was_sent(gate):
+    assert gate.check(_traj(10 * MS, n=200), 5 * MS)[0]        # moving until 209 ms
+    assert gate.enable(True, 20 * MS) == (True, 'already enabled')
+    t, q, v, a = gate.stop_now(30 * MS)
+    assert t[0] >= 35 * MS and np.allclose(v[-1], 0.0)
+    gate.enable(False, 31 * MS)
+    assert gate.command_at(60 * MS) is not None               # a FCC keeps sampling the stop
+    assert gate.command_at(int(t[-1]) + 10 * MS) is None

@@ -139,8 +139,11 @@ class HardwareInterface(ParamNode):
             self.pub.publish(Float64MultiArray(data=[float(v) for v in q]))
 
     def on_enable(self, request, response):
-        """Enable or disable forwarding."""
-        ok, text = self.gate.enable(bool(request.data), self.now_ns())
+        """Enable or disable forwarding (disabling stops what was sent, smoothly)."""
+        now = self.now_ns()
+        if not request.data and self.gate.enabled:
+            self.stop(self.gate.stop_now(now), 'disabled')
+        ok, text = self.gate.enable(bool(request.data), now)
         response.success, response.message = ok, text
         self.get_logger().info(f'enable {request.data}: {response.message}')
         return response
@@ -151,11 +154,19 @@ class HardwareInterface(ParamNode):
         fault = self.gate.check_watchdogs(now)
         if fault:
             self.get_logger().error(f'{fault}: disabled')
+            self.stop(self.gate.stop_now(now), fault)
             self.publish_diagnostics()
         stop = self.gate.starving(now)
-        if stop is not None and self.kind == CONTROLLER_TYPES[0]:
+        if stop is not None:
+            self.stop(stop, 'the trajectory in effect ran out in motion')
+
+    def stop(self, stop, why: str):
+        """Send a smooth stop to the JTC (a forward_command_controller samples it here)."""
+        if stop is None:
+            return
+        if self.kind == CONTROLLER_TYPES[0]:
             self.forward(*stop)
-            self.get_logger().error('the trajectory in effect ran out in motion: smooth stop')
+        self.get_logger().error(f'{why}: smooth stop')
 
     def publish_diagnostics(self):
         """Publish the gate's state."""

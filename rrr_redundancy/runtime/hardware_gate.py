@@ -59,6 +59,7 @@ class HardwareGate:
         self.forwarded = self.refused = self.stops = 0
         self.last_refusal = ''
         self.stopped = False
+        self.stopping_until = -1               # a stop after a disable or fault runs until
 
     def on_state(self, positions, now_ns: int):
         """Take measured positions (in the order of ``names``)."""
@@ -72,6 +73,8 @@ class HardwareGate:
             return True, 'disabled'
         if self.measured is None or self.state_wd.expired(now_ns):
             return False, 'refused: no fresh joint state (is the controller running?)'
+        if self.enabled:
+            return True, 'already enabled'
         self.enabled, self.fault, self.stopped = True, None, False
         self.effect = Timeline(4, keep_ns=1_000_000_000)
         return True, 'enabled'
@@ -152,9 +155,21 @@ class HardwareGate:
         end = self.effect.end_ns()
         if not self.enabled or self.stopped or end is None or end - now_ns >= self.margin_ns:
             return None
-        tt, qq = self.effect.window(end - 2_000_000, end + 1)
-        if len(qq) < 2 or not (qq[-1] != qq[-2]).any():
+        return self.stop_now(now_ns)
+
+    def stop_now(self, now_ns: int):
+        """
+        Return a smooth stop (t_ns, q, v, a) of the trajectory in effect, or None at rest.
+
+        For a disable or a fault, which end the forwarding: what was sent must not run out
+        in motion (the controller would hold its end at once).
+        """
+        end = self.effect.end_ns()
+        if end is None or end <= now_ns + self.lead_ns:
             return None
+        tt, qq = self.effect.window(now_ns, end + 1)
+        if len(qq) < 2 or not np.any(qq != qq[0]):
+            return None                          # at rest from now on: nothing to stop
         t0 = max(int(self.effect.t_ns[0]), now_ns + self.lead_ns)
         out = smooth_stop(self.effect, t0 - t0 % 1_000_000, self.stop_ramp)
         self.stopped = True
@@ -168,9 +183,12 @@ class HardwareGate:
         v, a = v[m:], a[m:]
         v[-1] = a[-1] = 0.0                    # at rest at the end (the JTC holds it)
         self.stops += 1
+        self.stopping_until = int(t[-1])
         return t, q, v, a
 
     def command_at(self, now_ns: int) -> Optional[np.ndarray]:
         """Return the positions (4,) in effect at ``now_ns`` (a forward_command_controller)."""
         cur = self.effect.at(now_ns)
-        return None if cur is None or not self.enabled else cur[1]
+        if cur is None or not (self.enabled or now_ns <= self.stopping_until):
+            return None
+        return cur[1]
