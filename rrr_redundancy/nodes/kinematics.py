@@ -33,6 +33,8 @@ from ..runtime.trajectory_gate import JOINT_NAMES, smooth_stop, TrajectoryGate
 from ..runtime.watchdog import Watchdog
 
 TASK_NAMES = ('x', 'y', 'phi', 'delta')
+#: period of the checks that send, stop a starved trajectory and trip the watchdog
+SAFETY_PERIOD_NS = 10_000_000
 
 
 class Kinematics(ParamNode):
@@ -72,7 +74,9 @@ class Kinematics(ParamNode):
                           1000.0, read_only=True)
         self.mech = Mechanism.from_yaml(path)
         self.gate = TrajectoryGate(self.mech, det_hard, list(zip(lo, hi)), v_max, a_max)
-        self.sender = Sender(self.min_lead_ns, int(1e9 / rate))
+        self.sender = Sender(self.min_lead_ns, SAFETY_PERIOD_NS)
+        self.monitor_ns = int(1e9 / rate)
+        self.next_monitor = 0
         self.traj_pub = self.create_publisher(JointTrajectory, '/actuator_trajectory',
                                               TRAJECTORY_QOS)
         self.pub = self.create_publisher(JointState, '/actuator_setpoints', STREAM_QOS)
@@ -88,7 +92,7 @@ class Kinematics(ParamNode):
         self.last = None
         self.min_det = math.inf
         self.last_monitor = None
-        self.create_timer(1.0 / rate, self.on_timer)
+        self.create_timer(SAFETY_PERIOD_NS * 1e-9, self.on_timer)   # whatever the monitor rate
         self.create_timer(1.0, self.publish_diagnostics)
         self.ready = True
 
@@ -186,6 +190,9 @@ class Kinematics(ParamNode):
             if len(qq) >= 2 and (qq[-1] != qq[-2]).any():
                 self.stop(now, f'the trajectory in effect ends in {(end - now) * 1e-9:.3f} s '
                                f'in motion and no successor came')
+        if now < self.next_monitor:
+            return
+        self.next_monitor = now + self.monitor_ns
         cur = self.sender.sent.at(now)
         if cur is not None and cur[0] != self.last_monitor:
             self.last_monitor = cur[0]

@@ -7,8 +7,10 @@ motion times ahead), /trajectory_planner/state and /joint_states (measured delta
 the delta of each sample, and a replacement from ``lead_time`` ahead whenever delta's
 schedule changes), /redundancy_manager/state (transient_local) and /diagnostics; calls
 /trajectory_planner/continue (grant the vertex waited at) and
-/trajectory_planner/pass_next_vertex (grant the next one in advance); both are refused by the
-planner in the other situation, so an unanswered request is simply sent again. On a fault
+/trajectory_planner/pass_next_vertex (grant the next vertex not granted yet, in advance); a
+refused grant is not asked again at once, an unanswered continue is sent again (the planner
+refuses it unless waiting), an unanswered grant in advance is a fault (it is not
+idempotent). On a fault
 it holds the planner (/trajectory_planner/hold); ~/reset (Trigger) leaves the fault (see
 PlanExecutor.reset) and resumes the planner. The state is republished at 20 Hz (a heartbeat
 the planner watches). Parameter
@@ -23,6 +25,7 @@ from __future__ import annotations
 
 import collections
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 import math
 import multiprocessing
 import time
@@ -116,8 +119,7 @@ class RedundancyManager(ParamNode):
         # planning runs in a worker process, off the data path (and off this process's GIL
         # and heap); the answers are polled by a timer that runs only while a plan is asked
         # for (the EventsExecutor has no guard conditions)
-        self.planning = ProcessPoolExecutor(
-            max_workers=1, mp_context=multiprocessing.get_context('spawn'))
+        self.planning = self.new_planning_pool()
         self.plans_out: collections.deque = collections.deque()
         self.asked_id = None
         self.plan_poll = self.create_timer(0.002, self.on_plan_poll)
@@ -138,17 +140,27 @@ class RedundancyManager(ParamNode):
         req = self.ex.plan_request
         if req is not None and req.request_id != self.asked_id:
             self.asked_id = req.request_id
-            future = self.planning.submit(compute, req)
-            future.add_done_callback(self.plan_answered)
+            try:
+                future = self.planning.submit(compute, req)
+            except BrokenProcessPool:              # the worker died: a new one
+                self.planning = self.new_planning_pool()
+                future = self.planning.submit(compute, req)
+            future.add_done_callback(lambda f, i=req.request_id: self.plan_answered(f, i))
             self.plan_poll.reset()
 
-    def plan_answered(self, future):
+    def plan_answered(self, future, request_id: int):
         """Keep the worker's answer for the poll (on the pool's thread: only a deque)."""
         try:
             self.plans_out.append(future.result())
-        except Exception as exc:  # noqa: B902 - the worker process died
+        except Exception as exc:  # noqa: B902 - the worker process died or compute failed
             why = f'the planning worker failed: {exc!r}'
-            self.plans_out.append(PlanResult(self.asked_id, error=why))
+            self.plans_out.append(PlanResult(request_id, error=why))
+
+    @staticmethod
+    def new_planning_pool() -> ProcessPoolExecutor:
+        """Return a pool of one spawned worker process (nothing of ROS is forked)."""
+        return ProcessPoolExecutor(max_workers=1,
+                                   mp_context=multiprocessing.get_context('spawn'))
 
     def destroy_node(self):
         """Stop the planning worker, then the node."""

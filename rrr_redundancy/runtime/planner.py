@@ -19,10 +19,11 @@ bounded; the resumed motion continues from the held motion time.
 
 Vertex handshake: with ``handshake`` true the motion stops exactly at every vertex k that
 is not granted (0 = the start) and waits there, the exact vertex pose repeated.
-:meth:`PlannerCore.continue_` grants the vertex waited at; :meth:`PlannerCore.pass_next`,
-while segment k runs, grants vertex k + 1 in advance (a continuous strategy passes it
-without a pause). Each is refused in the other situation (judged at the splice time), so a
-repeated or late call never grants a vertex it was not meant for.
+:meth:`PlannerCore.continue_` grants the vertex waited at (refused unless waiting, so a
+repeated call is harmless); :meth:`PlannerCore.pass_next`, while running, grants the first
+vertex not granted yet, in advance (a continuous strategy passes it without a pause), so
+calls chain: a repeated one grants the next vertex too, and its caller must not retry it
+blindly (the manager faults instead). Both are judged at the splice time.
 """
 
 from __future__ import annotations

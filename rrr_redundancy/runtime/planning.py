@@ -53,7 +53,12 @@ class PlanResult:
 
 
 def compute(request: PlanRequest) -> PlanResult:
-    """Plan, verify (from delta, feasible, within the limits) and predict; never raises."""
+    """
+    Plan, verify (from delta, feasible, within the limits) and predict the plan.
+
+    A plan refused (StrategyError, ValueError) is an answer with its reason; anything else
+    raised is a defect, which the manager reports as a fault.
+    """
     try:
         strategy = get_strategy(request.strategy)
         plan = strategy.plan(request.problem, request.start_segment, request.delta)
