@@ -25,6 +25,8 @@ def suite(ros_context, process_group):
     session = make_session(ros_context, process_group)
     try:
         session.wait_ready(timeout=30.0)
+        session.spin_until(lambda: session.diagnostics('kinematics') and
+                           session.diagnostics('mock_driver'), 5.0, 'the diagnostics')
         yield session, traj
     finally:
         close_session(session)

@@ -46,6 +46,7 @@ from ..runtime.executor import check_strategy, compute, PlanExecutor, PlanResult
 from ..runtime.messages import (joint_values, trajectory_bytes, trajectory_from_vertices,
                                 trajectory_samples)
 from ..runtime.planner import Chunk
+from ..runtime.planning import worker_init
 from ..strategies import StrategyOptions
 
 #: a grant request unanswered after this long is sent again (s)
@@ -159,7 +160,7 @@ class RedundancyManager(ParamNode):
     @staticmethod
     def new_planning_pool() -> ProcessPoolExecutor:
         """Return a pool of one spawned worker process (nothing of ROS is forked)."""
-        return ProcessPoolExecutor(max_workers=1,
+        return ProcessPoolExecutor(max_workers=1, initializer=worker_init,
                                    mp_context=multiprocessing.get_context('spawn'))
 
     def destroy_node(self):

@@ -52,6 +52,24 @@ class PlanResult:
     error: str = ''
 
 
+def worker_init():
+    """
+    Make a planning worker process end with the process that started it (Linux).
+
+    A manager killed (SIGKILL) cannot stop its worker; the kernel then sends it SIGTERM.
+    """
+    import ctypes
+    import os
+    import signal
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM))        # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if os.getppid() == 1:                         # the parent died before the call
+        os._exit(0)
+
+
 def compute(request: PlanRequest) -> PlanResult:
     """
     Plan, verify (from delta, feasible, within the limits) and predict the plan.

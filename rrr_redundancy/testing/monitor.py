@@ -176,12 +176,25 @@ class Session:
         while time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=0.01)
 
-    def call(self, client, request, timeout=10.0, what='service'):
-        """Call a service (waits for it first); return the response."""
+    def call(self, client, request, timeout=10.0, what='service', retries=0):
+        """
+        Call a service (waits for it first); return the response.
+
+        ``retries``: for an idempotent request, ask again after ``timeout / (retries + 1)``
+        without an answer (with Fast DDS, a request sent just as the server discovers the
+        client can lose its answer).
+        """
         self.spin_until(client.service_is_ready, timeout, f'{what} to be available')
-        future = client.call_async(request)
-        self.spin_until(future.done, timeout, f'{what} to answer')
-        return future.result()
+        per_try = timeout / (retries + 1)
+        for attempt in range(retries + 1):
+            future = client.call_async(request)
+            try:
+                self.spin_until(future.done, per_try, f'{what} to answer')
+                return future.result()
+            except TimeoutError:
+                client.remove_pending_request(future)
+                if attempt == retries:
+                    raise
 
     def wait_ready(self, timeout=30.0):
         """Wait until the planner and the manager are up and every stream is received."""
@@ -199,7 +212,8 @@ class Session:
         req = SetParameters.Request()
         req.parameters = [Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]
         assert all(isinstance(p, ParameterMsg) for p in req.parameters)
-        res = self.call(self.mon.param_client(node), req, timeout, f'/{node}/set_parameters')
+        res = self.call(self.mon.param_client(node), req, timeout, f'/{node}/set_parameters',
+                        retries=2)
         return [(r.successful, r.reason) for r in res.results]
 
     def start(self, timeout=10.0):

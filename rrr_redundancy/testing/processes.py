@@ -131,6 +131,14 @@ def remove_unused_segments(before):
 MOCK_DIRECT = ('-r', '/joint_trajectory_controller/joint_trajectory:=/actuator_trajectory')
 
 
+def _kill_group(pgid: int):
+    """SIGKILL what is left of a node's process group (it runs in its own session)."""
+    try:
+        os.killpg(pgid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
 class ProcessGroup:
     """Node processes started together, stopped and cleaned up together."""
 
@@ -178,6 +186,8 @@ class ProcessGroup:
             if n == node and p.poll() is None:
                 os.kill(p.pid, sig)
                 code = p.wait(timeout)
+                if sig == signal.SIGKILL:
+                    _kill_group(p.pid)             # its children (a planning worker) too
                 del self.names[i], self.procs[i]      # no longer expected alive
                 self.killed.append(p)
                 return code
@@ -220,6 +230,8 @@ class ProcessGroup:
                     p.wait(max(deadline - time.monotonic(), 0.01))
                 except subprocess.TimeoutExpired:
                     pass
+        for p in self.procs + self.killed:       # whatever they started (own sessions)
+            _kill_group(p.pid)
         self.cleanup_shm()
 
     def cleanup_shm(self):
