@@ -46,7 +46,7 @@ class Pipeline:
         self.publish()
 
     def work(self):
-        """Answer the plan request ``plan_ticks`` ticks after it came (the worker thread)."""
+        """Answer the plan request ``plan_ticks`` ticks after it came (the worker process)."""
         req = self.ex.plan_request
         if req is None:
             return
@@ -239,7 +239,7 @@ def test_a_fault_is_cleared_by_a_new_start(setup):
 
 
 def test_a_reconfiguration_starts_a_lead_after_the_plan_came(setup):
-    # the plan comes 40 ms after the start (the worker thread): meanwhile delta waits at
+    # the plan comes 40 ms after the start (the worker process): meanwhile delta waits at
     # rest, and the move starts a lead time after the plan came, so the trajectory that
     # carries it reaches the actuators before it starts
     mech, act, traj = setup

@@ -270,7 +270,7 @@ class PlanExecutor:
             self._reset_held(then[1], then[2], now_ns)
 
     def plan_now(self, now_ns: int = 0):
-        """Compute the filed request here and take it (tests, tools): no worker thread."""
+        """Compute the filed request here and take it (tests, tools): no worker process."""
         if self.plan_request is not None:
             self.plan_done(compute(self.plan_request), now_ns)
 

@@ -4,8 +4,8 @@ The redundancy manager's planning requests, computed away from its data path.
 Planning a strategy takes from a few ms (``none``) to a few hundred ms
 (``semi_continuous_optimal``), more than the lead time of the trajectories the manager
 forwards. So the executor (:mod:`.executor`) never plans in place: it files a
-:class:`PlanRequest` and goes on forwarding; the node computes it with :func:`compute` on a
-worker thread and hands the :class:`PlanResult` back to the executor. Tests call
+:class:`PlanRequest` and goes on forwarding; the node computes it with :func:`compute` in a
+worker process and hands the :class:`PlanResult` back to the executor. Tests call
 :func:`compute` directly. Nothing here touches ROS.
 """
 
