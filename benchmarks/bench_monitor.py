@@ -1,5 +1,5 @@
 """
-The lean monitor of the node benchmark (bench_nodes.py).
+The lean monitor of the node benchmarks (bench_nodes.py, bench_hold.py).
 
 One node in rclpy's EventsExecutor in the benchmark process (about 12 % of a core for two
 1 kHz streams): it keeps the planner's state and the latest diagnostics of every node, spins

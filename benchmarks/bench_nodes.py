@@ -158,7 +158,7 @@ def main(argv=None):
     print(f'| **the four nodes** | **{sum(cpu[n] for n in NODES):.1f}** | |\n')
     lost = (int(d('redundancy_manager', 'trajectories_published')) -
             int(d('kinematics', 'trajectories_received')),
-            int(d('kinematics', 'trajectories_published')) + int(d('kinematics', 'stops')) -
+            int(d('kinematics', 'trajectories_published')) -      # stops included
             int(d('mock_driver', 'trajectories_received')))
     print('| runs | faults | refused: manager / kinematics / mock | not received: kinematics / '
           'mock | samples dropped by the manager | mock limit events | late at the mock '

@@ -1,0 +1,130 @@
+"""
+Benchmark of the operator's hold: from the service call to the first changed sample.
+
+The four nodes run as their own processes with their defaults (mock driver). For each of
+``--holds`` runs of t_I (1.5 s motion, single strategy: no reconfiguration to wait at), the
+benchmark calls /trajectory_planner/hold at a random time while the trajectory runs. It
+records every /actuator_trajectory kinematics sends (raw: only the stamps and positions are
+read) and finds the first sample that differs from what was in effect before the call: the
+first sample the actuators execute differently. The reaction is that sample's time minus the
+time of the call; the trajectory carrying it must have arrived before it ("in time"). It
+also checks that the motion ends at rest within the hold ramp. Prints a Markdown table.
+
+Run: ``.venv/bin/python benchmarks/bench_hold.py [--holds 20] [--seed 1]``.
+"""
+
+import argparse
+import os
+import random
+import sys
+import tempfile
+import time
+
+import numpy as np
+from rrr_redundancy.testing.processes import local_ros_environment, ProcessGroup
+
+NODES = ('mock_driver', 'kinematics', 'redundancy_manager', 'trajectory_planner')
+
+
+def main(argv=None):
+    """Run the benchmark and print the table."""
+    p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    p.add_argument('--holds', type=int, default=20)
+    p.add_argument('--seed', type=int, default=1)
+    args = p.parse_args(argv)
+    local_ros_environment('bench-hold-log-')
+
+    from bench_monitor import LeanMonitor
+    import rclpy
+    from std_srvs.srv import SetBool, Trigger
+    from trajectory_msgs.msg import JointTrajectory
+
+    from rrr_redundancy.config import config_file
+    from rrr_redundancy.nodes.common import TRAJECTORY_QOS
+    from rrr_redundancy.runtime.messages import as_arrays
+    from rrr_redundancy.runtime.timeline import Timeline
+    from rrr_redundancy.trajectories import load_trajectories
+
+    traj = load_trajectories(config_file('trajectories.yaml'), phi=0.0, duration=1.5)['t_I']
+    v0 = traj.vertices[0]
+    rng = random.Random(args.seed)
+    group = ProcessGroup(log_dir=tempfile.mkdtemp(prefix='bench-hold-'))
+    params = {'mock_driver': {'initial_pose': [float(v0[0]), float(v0[1]), 0.0]},
+              'kinematics': {}, 'redundancy_manager': {'strategy': 'single'},
+              'trajectory_planner': {'duration': 1.5}}
+    rclpy.init()
+    mon = None
+    rows = []
+    try:
+        for n in NODES:
+            group.start(n, params[n])
+        mon = LeanMonitor('bench_hold', group)
+        got = []                                # (receipt ns, t_ns (n,), q (n, 4))
+
+        def on_traj(data):
+            tr = as_arrays(data)
+            got.append((time.time_ns(), tr.stamp_ns + tr.time_from_start_ns, tr.positions))
+        mon.node.create_subscription(JointTrajectory, '/actuator_trajectory', on_traj,
+                                     TRAJECTORY_QOS, raw=True)
+        start = mon.node.create_client(Trigger, '/trajectory_planner/start')
+        hold = mon.node.create_client(SetBool, '/trajectory_planner/hold')
+        mon.spin_until(lambda: mon.planner is not None and 'mock_driver' in mon.diag, 30.0,
+                       'the suite')
+        for _ in range(args.holds):
+            mon.spin_until(lambda: mon.planner.split()[0] in ('idle', 'done'), 30.0, 'idle')
+            assert mon.call(start, Trigger.Request()).success
+            mon.spin_until(lambda: mon.planner.startswith('running 0'), 10.0, 'running')
+            wait = time.monotonic() + rng.uniform(0.02, 0.4)
+            mon.spin_until(lambda: time.monotonic() > wait, 2.0, 'the random time')
+            before = len(got)
+            effect = Timeline(4)
+            for _, t, q in got:
+                effect.add(t, q)
+            t_call = time.time_ns()
+            res = mon.call(hold, SetBool.Request(data=True))
+            assert res.success, res.message
+            mon.spin_until(lambda: mon.planner.startswith('held'), 5.0, 'held')
+            reaction = in_time = None
+            for receipt, t, q in got[before:]:
+                prev = effect.window(int(t[0]), int(t[-1]) + 1)
+                n = min(len(prev[0]), len(t))
+                same = np.zeros(len(t), bool)
+                same[:n] = (prev[0][:n] == t[:n]) & np.all(
+                    np.abs(prev[1][:n] - q[:n]) <= 1e-12, axis=1)
+                if not same.all():
+                    first = int(t[int(np.argmin(same))])
+                    reaction = (first - t_call) * 1e-6
+                    in_time = receipt < first
+                    break
+                effect.add(t, q)
+            later = Timeline(4)
+            for _, t, q in got:
+                later.add(t, q)
+            tail = later.values[later.t_ns >= later.t_ns[-1] - 50_000_000]
+            rest = bool(np.all(tail == tail[-1]))
+            rows.append((reaction, in_time, rest))
+            assert mon.call(hold, SetBool.Request(data=False)).success
+            mon.spin_until(lambda: mon.planner == 'done', 30.0, 'the end of the run')
+    finally:
+        if mon is not None:
+            mon.close()
+        rclpy.try_shutdown()
+        group.stop()
+        group.cleanup_shm()
+
+    reactions = np.array([r[0] for r in rows if r[0] is not None])
+    print(f'## Hold reaction: {len(rows)} holds at random times in segment 0 of t_I, one '
+          f'process per node ({os.cpu_count()} cores)\n')
+    print('| holds | reaction p50 / p99 / max [ms] | changes in time | at rest at the end |')
+    print('|---:|---|---:|---:|')
+    print(f'| {len(rows)} | {np.percentile(reactions, 50):.1f} / '
+          f'{np.percentile(reactions, 99):.1f} / {reactions.max():.1f} | '
+          f'{sum(1 for r in rows if r[1])} / {len(rows)} | '
+          f'{sum(1 for r in rows if r[2])} / {len(rows)} |')
+    print('\nreaction: the first actuator sample that differs from what was in effect at the '
+          'call, minus the time of the call (the planner splices a hold 45 ms ahead).')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
