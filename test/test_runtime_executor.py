@@ -278,6 +278,9 @@ def test_back_to_back_runs_with_a_strategy_change_between_them(setup, first, sec
     assert p.ex.request_strategy(second)[0]
     p.step(5)
     assert p.task.values[-1, 3] == end          # a new plan does not move delta at rest
+    # the next start while the new plan is still being computed, answered before the state
+    # topic shows the start: the end samples still in the chunk keep delta where it was
+    p.plan_ticks = 1
     assert p.run() and p.ex.phase == 'done'
     assert p.infeasible == []
     assert act.within_limits(p.task.t_ns * 1e-9, p.task.values[:, 3], tol=1e-6)
@@ -315,3 +318,17 @@ def test_a_refused_grant_is_not_asked_again_at_once(setup):
     ex.phase, ex.vertex, ex.want_grant = 'settling', 1, 1
     ex.grant_failed(1, 'not waiting at a vertex: the planner is running 1')
     assert ex.passed == 1 and ex.phase == 'moving'     # the late answer of a continue
+
+
+def test_the_end_keeps_delta_where_the_plan_leaves_it_when_the_segments_lag(setup):
+    # the manager still thinks it is in segment 0 when the chunk shows the end (a loaded
+    # machine): after 'done', delta stays at the plan's end, never jumps back
+    mech, act, traj = setup
+    ex = PlanExecutor(mech, act, 'continuous')
+    ex.set_trajectory(traj)
+    ex.on_measured(0.0, 0.0, 0)
+    ex.plan_now(0)
+    end = float(ex.segplans[2].delta_at(traj.durations[2])[0])
+    ex.phase, ex.segment, ex.passed = 'moving', 0, 2
+    ex.on_planner_state('done', 10 * MS)
+    assert ex.phase == 'done' and ex.delta_cmd == end

@@ -382,6 +382,9 @@ class PlanExecutor:
                 self.phase = 'idle'
             return
         if word == 'done':
+            if self.phase == 'moving' and self.trajectory is not None and \
+                    len(self.trajectory.segments) - 1 in self.segplans:
+                self._end_delta()               # (the end never showed in a chunk)
             if self.phase != 'fault':
                 self.phase = 'done'
             self._apply_pending('end of the run')
@@ -510,6 +513,12 @@ class PlanExecutor:
         self._follow(chunk, now_ns)
         return self.task(now_ns)
 
+    def _end_delta(self):
+        """Command delta where the last segment's plan leaves it (the run's end)."""
+        n = len(self.trajectory.segments)
+        self.delta_cmd = self.target = float(self.segplans[n - 1].delta_at(
+            self.trajectory.durations[n - 1])[0])
+
     def _mid_run(self, chunk) -> bool:
         """Whether a chunk is in the middle of a run (neither at the start nor at the end)."""
         total = float(self.trajectory.vertex_times[-1])
@@ -525,11 +534,11 @@ class PlanExecutor:
         n = len(self.trajectory.segments)
         if self.phase in ('idle', 'done') and np.any(chunk.tau <= VERTEX_EPS):
             self.passed = -1                  # a start ahead: vertex 0 is not passed yet
-        if self.phase == 'moving' and self.segment == n - 1 and n - 1 in self.segplans and \
+        if self.phase == 'moving' and n - 1 in self.segplans and \
                 np.any(chunk.tau >= tv[n] - VERTEX_EPS):
-            # the end ahead: delta stays where the last segment leaves it
-            self.delta_cmd = float(self.segplans[n - 1].delta_at(
-                self.trajectory.durations[n - 1])[0])
+            # the end ahead (whatever segment the splice shows now): delta stays where the
+            # last segment leaves it
+            self._end_delta()
         v = self.passed + 1
         if self.phase == 'moving':
             # the segment the planner runs at the splice of a request sent now
@@ -598,6 +607,10 @@ class PlanExecutor:
             m = seg == k
             delta[m] = sp.delta_at(local[m])[0]
         delta[seg < 0] = self.delta_cmd
+        if self.phase != 'moving':
+            # the end (done) of the run before: where it left delta, whatever plan came since
+            # (a strategy changed after it, answered while the next start is on its way)
+            delta[tau >= tv[n] - VERTEX_EPS] = self.delta_cmd
         if self.phase in ('planning', 'reconfiguring', 'settling') and not self.recovering:
             # at the vertex being worked on: the commanded delta (the measured one after a
             # reset), then the move
