@@ -308,7 +308,9 @@ class DaskMap:
     out-of-memory error, a file system hiccup) while a deterministic failure costs only two
     more evaluations (well under a second) before it is reported. A failure is raised as
     :class:`DesignEvaluationError` naming the first failing design in order; the tasks of the
-    call still pending are cancelled.
+    call still pending are cancelled. When workers died, every task that was on one of them
+    is marked ``KilledWorker``: those are run again one at a time, and the first that fails
+    alone is named.
 
     :meth:`close` (or the end of a ``with`` block) closes the client, never the cluster.
 
@@ -365,12 +367,23 @@ class DaskMap:
                     return results
             except Exception as exc:            # a task cancelled, the connection lost
                 error = exc
-            for i, future in enumerate(futures):    # the first failing design in order
-                if future.done() and future.status != 'finished':
+            failed = [i for i, f in enumerate(futures) if f.done() and f.status != 'finished']
+            killed = [i for i in failed if futures[i].status == 'error' and
+                      type(futures[i].exception()).__name__ == 'KilledWorker']
+            if len(killed) > 1:
+                # the tasks that were on a worker when it died are all marked: run each one
+                # alone, in order, and name the first that fails by itself
+                for i in killed:
+                    alone = self.client.submit(func, items[i], pure=False, retries=0)
                     try:
-                        future.result()
+                        alone.result()
                     except Exception as exc:
                         raise DesignEvaluationError(items[i], i, _describe(exc)) from exc
+            for i in failed:                     # the first failing design in order
+                try:
+                    futures[i].result()
+                except Exception as exc:
+                    raise DesignEvaluationError(items[i], i, _describe(exc)) from exc
             raise error or RuntimeError('Dask gathered fewer results than designs')
         finally:
             self.client.cancel([f for f in futures if not f.done()])
