@@ -16,7 +16,10 @@ acceleration reversal whatever its length: delta's rest-to-rest moves switch bet
 * otherwise from the last sample before the change, when that is not too soon (3/5 of the
   lead): the bridge stays on one piece;
 * otherwise (the change is imminent) it waits until the change has passed, or until the
-  last moment that gets the first difference in time (``deadline``).
+  last moment that gets the first difference in time (``deadline``), and then starts at the
+  last sample before the change even so close: should it arrive after that first point,
+  the JTC samples it exactly from where it is, whereas a bridge across the change would
+  overshoot.
 
 Times are ns on the 1 ms grid; nothing here touches ROS.
 """
@@ -100,12 +103,17 @@ class Sender:
         # a change of acceleration, not the rounding of the differences (1e-12 m/s^2)
         exact = len(window) == 0 or bool(np.all(np.abs(window - window[0]) <= ATOL))
         if not exact:
-            # the last sample before the change, if that is not too soon; else the lead
+            # the last sample before the change, if that is not too soon; else wait for the
+            # change to pass while the deadline allows, and at the deadline the last sample
+            # before the change all the same: a trajectory that arrives after its first
+            # point is sampled exactly from where it is, a bridge across a switch is not
             j = m + max(first_point(tt[m:], aa[m:, 3:], now_ns + self.min_lead_ns * 3 // 5,
                                     want), 0)
             deadline = diff - self.min_lead_ns
             if j == i and not force and now_ns + self.tick_ns < deadline:
                 return None                        # wait until the change has passed
+            if j == i:
+                j = m + max(first_point(tt[m:], aa[m:, 3:], now_ns, want), 0)
             i = j
         out = Send(tt[i:], qq[i:], vv[i:], aa[i:])
         self.sent.add(out.t_ns, out.q)
