@@ -58,7 +58,7 @@ class Kinematics(ParamNode):
         self.lead_ns = int(self.param('lead_time', 0.03, 'a stop replaces the future from '
                                       'this long after now (s)', 1e-3, 1.0,
                                       read_only=True) * 1e9)
-        self.min_lead_ns = int(self.param(
+        min_lead_ns = int(self.param(
             'min_lead_time', 0.025, 'each trajectory published starts at least this long '
             'after now (s): its transport to the controller, so that it arrives before its '
             'first point', 0.0, 0.1) * 1e9)
@@ -74,7 +74,7 @@ class Kinematics(ParamNode):
                           1000.0, read_only=True)
         self.mech = Mechanism.from_yaml(path)
         self.gate = TrajectoryGate(self.mech, det_hard, list(zip(lo, hi)), v_max, a_max)
-        self.sender = Sender(self.min_lead_ns, SAFETY_PERIOD_NS)
+        self.sender = Sender(min_lead_ns, SAFETY_PERIOD_NS)
         self.monitor_ns = int(1e9 / rate)
         self.next_monitor = 0
         self.traj_pub = self.create_publisher(JointTrajectory, '/actuator_trajectory',
@@ -110,7 +110,7 @@ class Kinematics(ParamNode):
             elif p.name == 'a_max':
                 self.gate.a_max[:] = p.value
             elif p.name == 'min_lead_time':
-                self.min_lead_ns = self.sender.min_lead_ns = int(float(p.value) * 1e9)
+                self.sender.min_lead_ns = int(float(p.value) * 1e9)
             elif p.name == 'stop_ramp_time':
                 self.stop_ramp = float(p.value)
             elif p.name == 'starvation_margin':
@@ -131,7 +131,7 @@ class Kinematics(ParamNode):
                 why = f'/task_trajectory refused: {exc}'
         if not why:
             keep = t > now
-            if t[-1] < now + self.min_lead_ns:
+            if t[-1] < now + self.sender.min_lead_ns:
                 why = f'/task_trajectory ends at {t[-1] * 1e-9:.3f} s, too soon to be sent'
         if not why:
             # every future sample is checked, the join with the trajectory in effect included
