@@ -1,12 +1,17 @@
-"""The CDR codec of JointTrajectory against rclpy's own serializer (rmw_fastrtps)."""
+"""The CDR codec (JointTrajectory, JointState, PoseStamped) against rclpy's serializer."""
 
 import itertools
+import math
 
+from geometry_msgs.msg import PoseStamped
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
-from rrr_redundancy.runtime.cdr import decode_joint_trajectory, encode_joint_trajectory
+from rrr_redundancy.runtime.cdr import (decode_joint_state, decode_joint_trajectory,
+                                        encode_joint_state, encode_joint_trajectory,
+                                        encode_pose_stamped)
 from rrr_redundancy.runtime.messages import joint_trajectory
+from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 STAMP = 1_797_320_000_123_456_789
@@ -78,3 +83,54 @@ def test_arrays_in_any_memory_layout():
     data = encode_joint_trajectory(5, '', 'abcd', [0, 1, 2], q, q[:, ::-1], q.T.T)
     traj, _ = decode_joint_trajectory(data)
     assert np.array_equal(traj.positions, q) and np.array_equal(traj.velocities, q[:, ::-1])
+
+
+JOINT_STATE_LAYOUTS = list(itertools.product([0, 1, 3, 4, 7], ['', 'base', 'odd_f'],
+                                             [False, True], [False, True]))
+
+
+@pytest.mark.parametrize('m, frame, with_vel, with_eff', JOINT_STATE_LAYOUTS)
+def test_joint_state_both_ways_against_rclpy(m, frame, with_vel, with_eff):
+    rng = np.random.default_rng(m)
+    names = [f'j{i}' * (i + 1) for i in range(m)]            # names of every length mod 4
+    pos = rng.normal(size=m).tolist()
+    if m:
+        pos[-1] = math.nan                                     # an interface not exported
+    vel = rng.normal(size=m).tolist() if with_vel else []
+    eff = rng.normal(size=m).tolist() if with_eff else []
+    msg = JointState(name=names, position=pos, velocity=vel, effort=eff)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 1_797_320_000, 123_456_789
+    msg.header.frame_id = frame
+    ours = encode_joint_state(STAMP, frame, names, pos, vel, eff)
+    back = deserialize_message(ours, JointState)
+    assert back.header == msg.header and back.name == names
+    for got, want in ((back.position, pos), (back.velocity, vel), (back.effort, eff)):
+        assert np.array_equal(got, want, equal_nan=True)
+    js = decode_joint_state(serialize_message(msg))
+    assert (js.stamp_ns, js.frame_id, js.name) == (STAMP, frame, tuple(names))
+    for got, want in ((js.position, pos), (js.velocity, vel), (js.effort, eff)):
+        assert np.array_equal(got, want, equal_nan=True)
+
+
+def test_joint_state_lengths_and_bytes_are_checked():
+    with pytest.raises(ValueError, match='velocity has 1 values for 2 names'):
+        encode_joint_state(0, '', 'ab', [0.0, 1.0], [1.0])
+    with pytest.raises(ValueError, match='position has 0 values for 2 names'):
+        encode_joint_state(0, '', 'ab', [])
+    data = encode_joint_state(STAMP, 'base', ['a', 'b'], [1.0, 2.0], [3.0, 4.0])
+    for cut in (0, 3, 10, 30, len(data) - 1):
+        with pytest.raises(ValueError):
+            decode_joint_state(data[:cut])
+    with pytest.raises(ValueError, match='name has 1000000 entries'):
+        decode_joint_state(data[:24] + (1_000_000).to_bytes(4, 'little') + data[28:])
+
+
+def test_pose_stamped_against_rclpy():
+    data = encode_pose_stamped(STAMP, 'base', (0.6, 0.35, 0.0), (0.0, 0.0, 0.38, 0.925))
+    msg = deserialize_message(data, PoseStamped)
+    assert msg.header.frame_id == 'base'
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (1_797_320_000, 123_456_789)
+    p, q = msg.pose.position, msg.pose.orientation
+    assert (p.x, p.y, p.z, q.x, q.y, q.z, q.w) == (0.6, 0.35, 0.0, 0.0, 0.0, 0.38, 0.925)
+    with pytest.raises(ValueError, match='3 coordinates and 4 quaternion'):
+        encode_pose_stamped(0, '', (1.0, 2.0), (0.0, 0.0, 0.0, 1.0))

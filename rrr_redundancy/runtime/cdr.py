@@ -1,9 +1,12 @@
 """
-A vectorized CDR codec of ``trajectory_msgs/JointTrajectory``, the messages of the data plane.
+A CDR codec of the data plane's messages, written and read without rclpy's objects.
+
+A vectorized ``trajectory_msgs/JointTrajectory``, and ``sensor_msgs/JointState`` and
+``geometry_msgs/PoseStamped`` for the 100 Hz streams.
 
 Building a JointTrajectory of 200 points in rclpy makes 200 Python point objects and 600
 arrays; serializing, and then turning the bytes back into objects at every subscriber, costs
-about 1 to 1.5 ms each (benchmarks/bench_messages.py). The nodes instead publish the
+about 1 to 1.5 ms each (benchmarks/bench_rclpy.py). The nodes instead publish the
 serialized bytes (``Publisher.publish`` accepts them) and subscribe with ``raw=True``; this
 module writes and reads those bytes with numpy, a few array operations per message.
 
@@ -15,12 +18,17 @@ bytes and the NUL. Padding bytes are undefined: rclpy's serializer leaves them, 
 bytes after the end, uninitialized; this codec writes zeros. The tests check every layout
 against rclpy's own ``serialize_message`` and ``deserialize_message``. Anything that does
 not parse raises ValueError with the byte offset, and the caller refuses the message.
+
+The 100 Hz streams go the same way for the same reason at a smaller scale
+(benchmarks/bench_rclpy.py): a JointState built in Python and published costs about
+0.15 ms more than its bytes, and a subscription that takes the message as an object about
+0.1 ms more than one that takes the bytes. Those are a few % of a core per stream.
 """
 
 from __future__ import annotations
 
 import struct
-from typing import Sequence, Tuple
+from typing import NamedTuple, Sequence, Tuple
 
 import numpy as np
 
@@ -282,3 +290,104 @@ def decode_joint_trajectory(data: bytes) -> Tuple[TrajectoryArrays, str]:
     pos = out['positions'] if out['positions'] is not None else np.zeros((n, 0))
     return TrajectoryArrays(names, stamp, tfs, pos, out['velocities'],
                             out['accelerations']), frame
+
+
+class JointStateArrays(NamedTuple):
+    """
+    A decoded sensor_msgs/JointState, with the message's field names.
+
+    ``name`` tuple of str; ``position``, ``velocity``, ``effort`` tuples of float (rad or m,
+    per s, N or N m), each as long as the message had it (a broadcaster may send any of
+    them empty, or NaN for an interface the hardware does not export).
+    """
+
+    stamp_ns: int
+    frame_id: str
+    name: Tuple[str, ...]
+    position: Tuple[float, ...]
+    velocity: Tuple[float, ...]
+    effort: Tuple[float, ...]
+
+
+def _header(w: _Writer, stamp_ns: int, frame_id: str):
+    if stamp_ns < 0:
+        raise ValueError(f'header.stamp {stamp_ns} ns must not be negative')
+    w.i32(int(stamp_ns) // NS)
+    w.u32(int(stamp_ns) % NS)
+    w.string(frame_id)
+
+
+def _doubles(w: _Writer, vals):
+    w.u32(len(vals))
+    if vals:
+        w.align(8)
+        w.buf += struct.pack(f'<{len(vals)}d', *vals)
+
+
+def encode_joint_state(stamp_ns: int, frame_id: str, names: Sequence[str], position,
+                       velocity=(), effort=()) -> bytes:
+    """
+    Return the serialized sensor_msgs/JointState (bytes for ``Publisher.publish``).
+
+    ``stamp_ns`` (ns, >= 0); ``position`` as long as ``names`` (rad, m); ``velocity`` and
+    ``effort`` empty or as long. ValueError for lengths that do not match.
+    """
+    names = list(names)
+    w = _Writer()
+    _header(w, stamp_ns, frame_id)
+    w.u32(len(names))
+    for n in names:
+        w.string(n)
+    for what, vals in (('position', position), ('velocity', velocity), ('effort', effort)):
+        vals = [float(v) for v in vals]
+        if len(vals) != len(names) and (vals or what == 'position'):
+            raise ValueError(f'{what} has {len(vals)} values for {len(names)} names')
+        _doubles(w, vals)
+    return ENCAPSULATION + bytes(w.buf)
+
+
+def encode_pose_stamped(stamp_ns: int, frame_id: str, position, orientation) -> bytes:
+    """
+    Return the serialized geometry_msgs/PoseStamped.
+
+    ``position`` (3,) m; ``orientation`` (4,) quaternion (x, y, z, w).
+    """
+    position, orientation = [float(v) for v in position], [float(v) for v in orientation]
+    if len(position) != 3 or len(orientation) != 4:
+        raise ValueError(f'a pose is 3 coordinates and 4 quaternion components, not '
+                         f'{len(position)} and {len(orientation)}')
+    w = _Writer()
+    _header(w, stamp_ns, frame_id)
+    w.align(8)
+    w.buf += struct.pack('<7d', *position, *orientation)
+    return ENCAPSULATION + bytes(w.buf)
+
+
+def _read_doubles(r: _Reader, what: str) -> Tuple[float, ...]:
+    n = r.u32(what)
+    if n == 0:
+        return ()
+    r.o += _pad(r.o, 8)
+    r._need(8 * n, what)
+    vals = struct.unpack_from(f'<{n}d', r.data, r.o)
+    r.o += 8 * n
+    return vals
+
+
+def decode_joint_state(data: bytes) -> JointStateArrays:
+    """
+    Return the :class:`JointStateArrays` of a serialized sensor_msgs/JointState.
+
+    ValueError (with the byte offset) when the bytes are not one. The lengths of the arrays
+    are the message's: the caller judges them (``messages.joint_values``).
+    """
+    r = _Reader(data)
+    sec = r.i32('header.stamp.sec')
+    nsec = r.u32('header.stamp.nanosec')
+    frame = r.string('header.frame_id')
+    m = r.u32('name')
+    if m > (len(r.data) - r.o) // 5:               # each name: its length and a NUL
+        raise ValueError(f'name has {m} entries for {len(r.data) - r.o} bytes')
+    names = tuple(r.string(f'name[{i}]') for i in range(m))
+    return JointStateArrays(sec * NS + nsec, frame, names, _read_doubles(r, 'position'),
+                            _read_doubles(r, 'velocity'), _read_doubles(r, 'effort'))

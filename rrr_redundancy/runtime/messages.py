@@ -7,7 +7,8 @@ trajectory -> task trajectory -> actuator trajectory) compares exactly. Trajecto
 trajectory_msgs/JointTrajectory: ``header.stamp`` the absolute time of the first point,
 ``time_from_start`` relative to it (so the first point is at 0). The nodes publish them
 serialized (:func:`trajectory_bytes`) and subscribe to them raw (:func:`as_arrays`), with the
-numpy codec of :mod:`.cdr`: no Python object per point.
+numpy codec of :mod:`.cdr`: no Python object per point. The 100 Hz streams go the same way
+(:func:`pose_bytes`, :func:`joint_state_bytes`, :func:`joint_state_of`).
 """
 
 from __future__ import annotations
@@ -23,7 +24,8 @@ import numpy as np
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from .cdr import decode_joint_trajectory, encode_joint_trajectory
+from .cdr import (decode_joint_state, decode_joint_trajectory, encode_joint_state,
+                  encode_joint_trajectory, encode_pose_stamped, JointStateArrays)
 from .jtc import TrajectoryArrays
 from ..trajectories import Trajectory
 
@@ -68,6 +70,12 @@ def pose_stamped(pose, stamp_ns: int, frame: str = FRAME) -> PoseStamped:
     msg.header.stamp = from_ns(stamp_ns)
     msg.pose = pose_msg(pose)
     return msg
+
+
+def pose_bytes(pose, stamp_ns: int, frame: str = FRAME) -> bytes:
+    """Return the serialized PoseStamped of a planar pose (x m, y m, phi rad)."""
+    return encode_pose_stamped(stamp_ns, frame, (float(pose[0]), float(pose[1]), 0.0),
+                               yaw_to_quaternion(float(pose[2])))
 
 
 def planar(pose: Pose) -> Tuple[float, float, float]:
@@ -151,8 +159,31 @@ def joint_state(names: Sequence[str], positions, velocities=None, stamp_ns: int 
     return msg
 
 
+def joint_state_bytes(names: Sequence[str], positions, velocities=None, stamp_ns: int = 0,
+                      frame: str = '') -> bytes:
+    """Return the serialized JointState of :func:`joint_state` (for ``Publisher.publish``)."""
+    return encode_joint_state(stamp_ns, frame, names, positions,
+                              () if velocities is None else velocities)
+
+
+def joint_state_of(msg) -> JointStateArrays:
+    """
+    Return a JointState received raw (bytes) or as a message, as :class:`.cdr.JointStateArrays`.
+
+    ValueError naming the field (or the byte) for bytes that do not parse.
+    """
+    if isinstance(msg, (bytes, bytearray, memoryview)):
+        return decode_joint_state(bytes(msg))
+    return JointStateArrays(to_ns(msg.header.stamp), msg.header.frame_id, tuple(msg.name),
+                            tuple(msg.position), tuple(msg.velocity), tuple(msg.effort))
+
+
 def joint_values(msg: JointState, names: Sequence[str]) -> Optional[Dict[str, Tuple]]:
-    """Return {name: (position, velocity)} for ``names`` from a JointState (None if missing)."""
+    """
+    Return {name: (position, velocity)} for ``names`` (None if one is missing).
+
+    ``msg``: a JointState or its :class:`.cdr.JointStateArrays` (:func:`joint_state_of`).
+    """
     out = {}
     for name in names:
         try:
