@@ -31,7 +31,7 @@ from trajectory_msgs.msg import JointTrajectory
 from .common import finite_list, ParamNode, run, STREAM_QOS, TRAJECTORY_QOS
 from ..runtime.hardware_gate import HardwareGate
 from ..runtime.jtc import TrajectoryArrays
-from ..runtime.messages import as_arrays, joint_values, trajectory_bytes
+from ..runtime.messages import as_arrays, joint_state_of, joint_values, trajectory_bytes
 from ..runtime.trajectory_gate import JOINT_NAMES
 
 CONTROLLER_TYPES = ('joint_trajectory_controller', 'forward_command_controller')
@@ -89,15 +89,20 @@ class HardwareInterface(ParamNode):
             self.create_timer(1.0 / rate, self.on_command_tick)
         self.create_subscription(JointTrajectory, '/actuator_trajectory', self.on_trajectory,
                                  TRAJECTORY_QOS, raw=True)
-        self.create_subscription(JointState, '/joint_states', self.on_state, STREAM_QOS)
+        self.create_subscription(JointState, '/joint_states', self.on_state, STREAM_QOS,
+                                 raw=True)
         self.create_service(SetBool, '~/enable', self.on_enable)
         self.create_timer(0.01, self.on_watchdog)
         self.create_timer(1.0, self.publish_diagnostics)
         self.ready = True
 
-    def on_state(self, msg: JointState):
-        """Take the measured positions (by hardware joint name)."""
-        vals = joint_values(msg, self.joints)
+    def on_state(self, msg: bytes):
+        """Take the measured positions (by hardware joint name) from the JointState's bytes."""
+        try:
+            vals = joint_values(joint_state_of(msg), self.joints)
+        except ValueError as exc:
+            self.get_logger().error(f'/joint_states: {exc}', throttle_duration_sec=1.0)
+            return
         if vals is not None:
             self.gate.on_state([vals[j][0] for j in self.joints], self.now_ns())
 

@@ -26,7 +26,7 @@ from trajectory_msgs.msg import JointTrajectory
 from .common import finite_list, ParamNode, run, STREAM_QOS, TRAJECTORY_QOS
 from ..config import config_file
 from ..mechanism import Mechanism
-from ..runtime.messages import joint_state, trajectory_bytes, trajectory_samples
+from ..runtime.messages import joint_state_bytes, trajectory_bytes, trajectory_samples
 from ..runtime.planner import grid_ceil
 from ..runtime.sending import Sender
 from ..runtime.trajectory_gate import JOINT_NAMES, smooth_stop, TrajectoryGate
@@ -82,7 +82,8 @@ class Kinematics(ParamNode):
         self.pub = self.create_publisher(JointState, '/actuator_setpoints', STREAM_QOS)
         self.create_subscription(JointTrajectory, '/task_trajectory', self.on_task,
                                  TRAJECTORY_QOS, raw=True)
-        self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS)
+        self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS,
+                                 raw=True)      # only its arrival counts here
         self.last_error_ns = self.last_log_ns = self.last_refusal_ns = 0
         self.log_refused = 0
         self.received = self.published = self.refused = self.stops = 0
@@ -170,7 +171,7 @@ class Kinematics(ParamNode):
         self.stops += 1
         self.get_logger().error(f'smooth stop over {self.stop_ramp:g} s: {why}')
 
-    def on_joints(self, msg: JointState):
+    def on_joints(self, msg: bytes):
         """Feed the state watchdog (the driver is alive; back after silence: resend)."""
         now = self.now_ns()
         if self.state_dog.expired(now) and self.state_dog.last is not None:
@@ -196,7 +197,7 @@ class Kinematics(ParamNode):
         cur = self.sender.sent.at(now)
         if cur is not None and cur[0] != self.last_monitor:
             self.last_monitor = cur[0]
-            self.pub.publish(joint_state(JOINT_NAMES, cur[1], stamp_ns=cur[0]))
+            self.pub.publish(joint_state_bytes(JOINT_NAMES, cur[1], stamp_ns=cur[0]))
 
     def refuse(self, reason):
         """Count and report a refusal: a log line and ERROR on /diagnostics (throttled)."""

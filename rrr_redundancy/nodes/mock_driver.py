@@ -32,7 +32,7 @@ from .common import finite_list, ParamNode, run, STREAM_QOS, TRAJECTORY_QOS
 from ..config import config_file
 from ..mechanism import Mechanism
 from ..runtime.jtc import ActiveTrajectory, to_controller_order, validate
-from ..runtime.messages import as_arrays, from_ns, joint_state, pose_stamped
+from ..runtime.messages import as_arrays, from_ns, joint_state_bytes, pose_bytes
 from ..runtime.mock import (follow_pose, mechanism_points, MockActuators, nearest_assembly,
                             RESOLUTION, singularity_colour)
 from ..runtime.trajectory_gate import JOINT_NAMES
@@ -206,7 +206,7 @@ class MockDriver(ParamNode):
             self.tick_ns = int(ticks[-1])
         q = self.act.measured()
         stamp = self.tick_ns if self.tick_ns is not None else now   # the update measured
-        self.js_pub.publish(joint_state(JOINT_NAMES, q, self.act.vel, stamp))
+        self.js_pub.publish(joint_state_bytes(JOINT_NAMES, q, self.act.vel, stamp))
         moved = bool(np.any(q != self.q_pose))
         pose = follow_pose(self.mech, self.q_pose, q, self.pose) if moved else self.pose
         if pose is None:
@@ -216,7 +216,7 @@ class MockDriver(ParamNode):
                 return
         self.pose = tuple(float(v) for v in pose)
         self.q_pose = q.copy()
-        self.pose_pub.publish(pose_stamped(self.pose, stamp))
+        self.pose_pub.publish(pose_bytes(self.pose, stamp))
 
     def _take_over(self, tick_ns: int):
         _, traj = self.pending.popleft()

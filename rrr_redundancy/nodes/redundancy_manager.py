@@ -43,8 +43,8 @@ from ..actuator import DeltaActuator
 from ..config import config_file
 from ..mechanism import Mechanism
 from ..runtime.executor import check_strategy, compute, PlanExecutor, PlanResult
-from ..runtime.messages import (joint_values, trajectory_bytes, trajectory_from_vertices,
-                                trajectory_samples)
+from ..runtime.messages import (joint_state_of, joint_values, trajectory_bytes,
+                                trajectory_from_vertices, trajectory_samples)
 from ..runtime.planner import Chunk
 from ..runtime.planning import worker_init
 from ..strategies import StrategyOptions
@@ -111,7 +111,8 @@ class RedundancyManager(ParamNode):
         self.create_subscription(String, '/trajectory_planner/state', self.on_planner_state,
                                  LATCHED_QOS)
         self.refused = self.received = self.published = 0
-        self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS)
+        self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS,
+                                 raw=True)
         self.in_flight = None
         self.last_state = None
         self.logged = 0
@@ -228,9 +229,13 @@ class RedundancyManager(ParamNode):
         self.task_pub.publish(trajectory_bytes(TASK_NAMES, task.t_ns,
                                                np.column_stack([task.pose, task.delta])))
 
-    def on_joints(self, msg: JointState):
-        """Take the measured delta."""
-        vals = joint_values(msg, ('delta',))
+    def on_joints(self, msg: bytes):
+        """Take the measured delta (the JointState's bytes)."""
+        try:
+            vals = joint_values(joint_state_of(msg), ('delta',))
+        except ValueError as exc:
+            self.get_logger().error(f'/joint_states: {exc}', throttle_duration_sec=1.0)
+            return
         if vals is None:
             return
         self.ex.on_measured(*vals['delta'], self.now_ns())

@@ -30,7 +30,7 @@ from trajectory_msgs.msg import JointTrajectory
 from .common import LATCHED_QOS, ParamNode, PATH_QOS, run, STREAM_QOS, TRAJECTORY_QOS
 from ..config import config_file
 from ..mechanism import Mechanism
-from ..runtime.messages import path_msg, pose_stamped, trajectory_bytes, vertices_msg
+from ..runtime.messages import path_msg, pose_bytes, trajectory_bytes, vertices_msg
 from ..runtime.planner import DONE, IDLE, PlannerCore, sample_path, unreachable
 from ..runtime.watchdog import Watchdog
 from ..trajectories import load_trajectories
@@ -191,7 +191,7 @@ class TrajectoryPlanner(ParamNode):
         t, pose, _, _ = self.core.sample_at(now)
         if t != self.last_monitor:
             self.last_monitor = t
-            self.pose_pub.publish(pose_stamped(pose, t))
+            self.pose_pub.publish(pose_bytes(pose, t))
         self.publish_state()
 
     def command(self, result):
