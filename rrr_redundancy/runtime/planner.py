@@ -279,14 +279,25 @@ class PlannerCore:
     def _index(self, now_ns: int) -> int:
         return max(int(np.searchsorted(self.fut.t_ns, now_ns, side='right')) - 1, 0)
 
+    def _covered(self, now_ns: int):
+        """
+        Make sure a sample is committed at ``now_ns``, extending only when none is.
+
+        What is in effect now was committed a horizon ago; the queries of the 100 Hz monitor
+        stream need no extension (the publications and the commands extend), which would
+        otherwise cost a small generation at every tick.
+        """
+        if self.fut is None or int(self.fut.t_ns[-1]) < now_ns:
+            self.extend(now_ns)
+
     def state_at(self, now_ns: int) -> str:
         """Return the state string of the sample in effect at ``now_ns``."""
-        self.extend(now_ns)
+        self._covered(now_ns)
         return self._state(self.fut, self._index(now_ns))
 
     def phase_at(self, now_ns: int) -> str:
         """Return the phase (idle, waiting_at_vertex, running, done) at ``now_ns``."""
-        self.extend(now_ns)
+        self._covered(now_ns)
         return _PHASES[int(self.fut.phase[self._index(now_ns)])]
 
     def phase_ahead(self, now_ns: int) -> str:
@@ -301,7 +312,7 @@ class PlannerCore:
 
     def held_at(self, now_ns: int) -> bool:
         """Return whether a hold is commanded at ``now_ns``."""
-        self.extend(now_ns)
+        self._covered(now_ns)
         return bool(self.fut.held[self._index(now_ns)])
 
     def _posed(self, s: Samples) -> Samples:
@@ -327,7 +338,7 @@ class PlannerCore:
 
     def sample_at(self, now_ns: int) -> Tuple[int, np.ndarray, float, str]:
         """Return the time, pose (3,), motion time and state of the sample in effect at now."""
-        self.extend(now_ns)
+        self._covered(now_ns)
         i = self._index(now_ns)
         s = self.fut.take(slice(i, i + 1))
         return int(s.t_ns[0]), self.poses(s)[0], float(s.tau[0]), self._state(self.fut, i)
