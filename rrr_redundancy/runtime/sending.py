@@ -54,11 +54,13 @@ class Sender:
         self.tick_ns = int(tick_ns)        # how often due() is called at least
         self.sent = Timeline(4, keep_ns=1_000_000_000)   # what the controller has
         self.first_ns = 0                  # the first point of the last trajectory sent
+        self.same = None                   # (timeline, version) found all sent already
 
     def forget(self):
         """Forget what was sent (the controller may have restarted): send everything again."""
         self.sent = Timeline(4, keep_ns=1_000_000_000)
         self.first_ns = 0
+        self.same = None
 
     def first_difference(self, checked: Timeline, now_ns: int) -> Optional[int]:
         """
@@ -86,8 +88,11 @@ class Sender:
 
         ``force``: send now whatever the window holds (a stop).
         """
+        if self.same == (id(checked), checked.version):
+            return None                    # nothing was checked since all was sent
         diff = self.first_difference(checked, now_ns)
         if diff is None:
+            self.same = (id(checked), checked.version)    # (stays so while time goes on)
             return None
         end = checked.end_ns()
         tt, qq = checked.window(now_ns - 2_000_000, end + 1)

@@ -28,6 +28,7 @@ class Timeline:
         self.t_ns = np.zeros(0, dtype=np.int64)
         self.values = np.zeros((0, int(width)))
         self.keep_ns = keep_ns
+        self.version = 0                  # counts the replacements (what changed since)
 
     def __len__(self) -> int:
         return len(self.t_ns)
@@ -45,6 +46,7 @@ class Timeline:
                         max(cut - 2, 0))
         self.t_ns = np.concatenate([self.t_ns[start:cut], t_ns])
         self.values = np.concatenate([self.values[start:cut], values])
+        self.version += 1
 
     def at(self, t_ns: int) -> Optional[Tuple[int, np.ndarray]]:
         """Return (time, values) of the sample in effect at ``t_ns`` (None before any)."""
