@@ -74,7 +74,7 @@ class Kinematics(ParamNode):
                           1000.0, read_only=True)
         self.mech = Mechanism.from_yaml(path)
         self.gate = TrajectoryGate(self.mech, det_hard, list(zip(lo, hi)), v_max, a_max)
-        self.sender = Sender(min_lead_ns, SAFETY_PERIOD_NS)
+        self.sender = Sender(min_lead_ns, SAFETY_PERIOD_NS, a_max=self.gate.a_max)
         self.monitor_ns = int(1e9 / rate)
         self.next_monitor = 0
         self.traj_pub = self.create_publisher(JointTrajectory, '/actuator_trajectory',

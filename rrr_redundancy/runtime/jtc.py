@@ -370,7 +370,7 @@ class TrajectorySample(NamedTuple):
     valid: np.ndarray
 
 
-def _spline_coefficients(pa, va, aa, pb, vb, ab, duration_s, degree: int) -> np.ndarray:
+def spline_coefficients(pa, va, aa, pb, vb, ab, duration_s, degree: int) -> np.ndarray:
     """
     Return the JTC's spline coefficients (n, m, 6) of n segments, vectorized.
 
@@ -563,8 +563,8 @@ class ActiveTrajectory:
         ext_acc = np.vstack((s_acc, acc))
         # segment j goes from knot j to knot j + 1 (j = 0: from the state)
         duration_s = np.diff(knots).astype(float) / NS_PER_S
-        coef = _spline_coefficients(ext_pos[:-1], ext_vel[:-1], ext_acc[:-1], ext_pos[1:],
-                                    ext_vel[1:], ext_acc[1:], duration_s, degree)
+        coef = spline_coefficients(ext_pos[:-1], ext_vel[:-1], ext_acc[:-1], ext_pos[1:],
+                                   ext_vel[1:], ext_acc[1:], duration_s, degree)
         # interpolation 'none': the raw points, NaN where the JTC leaves a field empty
         nan = np.full((n, m), np.nan)
         raw_vel = np.vstack((

@@ -12,9 +12,15 @@ acceleration reversal whatever its length: delta's rest-to-rest moves switch bet
 
 * when nothing differs from what was sent, nothing is sent;
 * when the bridge window ``[now, now + min_lead]`` has no change of delta's acceleration,
-  at once;
-* otherwise from the last sample before the change, when that is not too soon (3/5 of the
-  lead): the bridge stays on one piece;
+  at once; also when it has one, but the JTC's bridge to that first point, from any arrival
+  in the window, stays on the checked path (within :data:`BRIDGE_TOL`) and within the
+  acceleration limits (``a_max``, the gate's): a profile whose acceleration varies
+  continuously changes it at every sample, and its bridge follows it to a fraction of a
+  micrometre, whereas the bridge across a switch of a rest-to-rest move overshoots, and so
+  does the bridge across a knot of the continuous strategies' delta (a cubic Hermite in
+  time, whose acceleration jumps at every knot, a few ms apart);
+* otherwise from the last sample before the change, when that is at least the transport
+  ahead (:data:`TRANSPORT_NS`): the bridge stays on one piece;
 * otherwise (the change is imminent) it waits until the change has passed, or until the
   last moment that gets the first difference in time (``deadline``), and then starts at the
   last sample before the change even so close: should it arrive after that first point,
@@ -30,11 +36,20 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
+from .jtc import spline_coefficients
 from .timeline import Timeline
 from .trajectory_gate import ACCELERATION_CHANGE, derivatives, first_point
 
 #: a change of delta's acceleration (m/s^2) beyond the rounding of the differences
 ATOL = ACCELERATION_CHANGE
+
+#: the shortest lead of a trajectory that starts at the last sample before a change: the
+#: transport to the controller (p99 3.3 ms from kinematics to the mock on this machine)
+TRANSPORT_NS = 5_000_000
+
+#: how far (rad, m) a bridge may leave the checked path: 1/40 of the finest actuator
+#: resolution of the test bed (delta's 40 um), far below what it measures
+BRIDGE_TOL = 1e-6
 
 
 class Send(NamedTuple):
@@ -47,11 +62,19 @@ class Send(NamedTuple):
 
 
 class Sender:
-    """The policy above; :meth:`due` is called on every new checked trajectory and tick."""
+    """
+    The policy above; :meth:`due` is called on every new checked trajectory and tick.
 
-    def __init__(self, min_lead_ns: int, tick_ns: int = 10_000_000):
+    ``a_max`` (4,) the acceleration limits (rad/s^2, m/s^2) a bridge must keep, read at
+    every call (the caller may change them in place); None: only a window without a change
+    of delta's acceleration is bridged.
+    """
+
+    def __init__(self, min_lead_ns: int, tick_ns: int = 10_000_000, a_max=None):
         self.min_lead_ns = int(min_lead_ns)
         self.tick_ns = int(tick_ns)        # how often due() is called at least
+        self.a_max = a_max
+        self.transport_ns = TRANSPORT_NS
         self.sent = Timeline(4, keep_ns=1_000_000_000)   # what the controller has
         self.first_ns = 0                  # the first point of the last trajectory sent
         self.same = None                   # (timeline, version) found all sent already
@@ -107,12 +130,12 @@ class Sender:
         window = aa[m:i + 1, 3]
         # a change of acceleration, not the rounding of the differences (1e-12 m/s^2)
         exact = len(window) == 0 or bool(np.all(np.abs(window - window[0]) <= ATOL))
-        if not exact:
+        if not exact and not self.bridge_within_limits(tt, qq, vv, aa, now_ns, i):
             # the last sample before the change, if that is not too soon; else wait for the
             # change to pass while the deadline allows, and at the deadline the last sample
             # before the change all the same: a trajectory that arrives after its first
             # point is sampled exactly from where it is, a bridge across a switch is not
-            j = m + max(first_point(tt[m:], aa[m:, 3:], now_ns + self.min_lead_ns * 3 // 5,
+            j = m + max(first_point(tt[m:], aa[m:, 3:], now_ns + self.transport_ns,
                                     want), 0)
             deadline = diff - self.min_lead_ns
             if j == i and not force and now_ns + self.tick_ns < deadline:
@@ -124,3 +147,40 @@ class Sender:
         self.sent.add(out.t_ns, out.q)
         self.first_ns = int(out.t_ns[0])
         return out
+
+    def bridge_within_limits(self, tt, qq, vv, aa, now_ns: int, i: int) -> bool:
+        """
+        Return whether the JTC's bridge to checked sample ``i`` keeps the limits ``a_max``.
+
+        ``tt`` (n,) ns, ``qq``, ``vv``, ``aa`` (n, 4) the checked samples and their
+        derivatives. For every arrival on the grid from now to that point, the controller
+        bridges from the state it commands then (what was sent, with its differences) to
+        the point (the quintic of :mod:`.jtc`); at every 1 ms of the bridge its position
+        must be within :data:`BRIDGE_TOL` of the checked sample, and its acceleration within
+        ``a_max``. False without limits, or when what was sent does not cover the arrivals.
+        """
+        if self.a_max is None:
+            return False
+        t_i = int(tt[i])
+        st, sq = self.sent.window(now_ns - 2_000_000, t_i)
+        k = int(np.searchsorted(st, now_ns, side='right'))
+        if len(st) < 3 or k >= len(st) or st[-1] < t_i - 1_000_000:
+            return False
+        sv, sa = derivatives(st, sq)
+        st, sq, sv, sa = st[k:], sq[k:], sv[k:], sa[k:]       # the arrivals (K,)
+        dur = (t_i - st) * 1e-9
+        coef = spline_coefficients(sq, sv, sa, np.broadcast_to(qq[i], sq.shape),
+                                   np.broadcast_to(vv[i], sq.shape),
+                                   np.broadcast_to(aa[i], sq.shape), dur, 5)
+        tau = np.arange(int(round(dur.max() * 1e3)) + 1) * 1e-3            # (L,) s
+        tau = np.minimum(tau[None, :], dur[:, None])[:, :, None]          # (K, L, 1)
+        c = coef[:, None, :, :]                                            # (K, 1, 4, 6)
+        acc = 2 * c[..., 2] + tau * (6 * c[..., 3] + tau * (12 * c[..., 4] +
+                                                            tau * 20 * c[..., 5]))
+        if not np.all(np.abs(acc) <= np.asarray(self.a_max, dtype=float) * (1 + 1e-9)):
+            return False
+        pos = c[..., 0] + tau * (c[..., 1] + tau * (c[..., 2] + tau * (
+            c[..., 3] + tau * (c[..., 4] + tau * c[..., 5]))))
+        # the checked sample at the same time (the bridge's end repeats point i)
+        at = np.searchsorted(tt, st)[:, None] + np.arange(tau.shape[1])[None, :]
+        return bool(np.all(np.abs(pos - qq[np.minimum(at, i)]) <= BRIDGE_TOL))
