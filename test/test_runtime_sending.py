@@ -168,6 +168,29 @@ def test_a_bridge_that_leaves_the_path_is_not_taken():
     assert out is not None and now + TRANSPORT_NS <= out.t_ns[0] <= step
 
 
+def test_a_change_every_10_ms_is_sent_right_after_one_passed():
+    # delta's acceleration alternates between +4 and -4 m/s^2 every 10 ms (the knots of a
+    # C1 profile): 3 ms before a change there is no room, so the sender asks to be called
+    # again just after it, and then starts before the next change, in time and exactly
+    t = np.arange(600, dtype=np.int64) * MS
+    acc = np.where((t // (10 * MS)) % 2 == 0, 4.0, -4.0)
+    vel = np.concatenate([[0.0], np.cumsum(acc[:-1]) * 1e-3])
+    q = np.zeros((600, 4))
+    q[:, :3] = [0.1, 0.2, 0.3]
+    q[:, 3] = np.concatenate([[0.0], np.cumsum(vel[:-1]) * 1e-3])
+    tl = Timeline(4)
+    tl.add(t, q)
+    sender = Sender(LEAD, tick_ns=10 * MS, a_max=(np.inf, np.inf, np.inf, A_MAX))
+    now = 197 * MS                                        # the change at 200 ms is 3 ms away
+    sender.sent.add(*tl.window(0, now + 100 * MS))
+    assert sender.due(tl, now) is None
+    retry = sender.retry_ns
+    assert 200 * MS < retry < now + 10 * MS               # before the next tick
+    out = sender.due(tl, retry)
+    assert out is not None and retry + TRANSPORT_NS <= out.t_ns[0] < 210 * MS
+    _assert_within_limit(out, tl, retry)
+
+
 def test_a_forced_send_does_not_wait():
     tl, move = _move_timeline()
     switch = 100 * MS + int(move.duration / 2 * 1e9)      # acceleration +a -> -a

@@ -94,6 +94,8 @@ class Kinematics(ParamNode):
         self.min_det = math.inf
         self.last_monitor = None
         self.create_timer(SAFETY_PERIOD_NS * 1e-9, self.on_timer)   # whatever the monitor rate
+        self.retry_timer = self.create_timer(1.0, self.on_retry)      # one-shot, when asked
+        self.retry_timer.cancel()
         self.create_timer(1.0, self.publish_diagnostics)
         self.ready = True
 
@@ -151,6 +153,10 @@ class Kinematics(ParamNode):
         """Send the checked trajectory to the controller when it is due (runtime.sending)."""
         out = self.sender.due(self.gate.published, now, force)
         if out is None:
+            retry = self.sender.retry_ns
+            if retry is not None and retry > now:      # right after an imminent change
+                self.retry_timer.timer_period_ns = retry - now
+                self.retry_timer.reset()
             return
         self.traj_pub.publish(trajectory_bytes(JOINT_NAMES, out.t_ns, out.q, out.v, out.a))
         self.published += 1
@@ -177,6 +183,11 @@ class Kinematics(ParamNode):
         if self.state_dog.expired(now) and self.state_dog.last is not None:
             self.sender.forget()          # the controller may have restarted: it has nothing
         self.state_dog.feed(now)
+
+    def on_retry(self):
+        """Send what waited for an imminent change to pass (the sender's ``retry_ns``)."""
+        self.retry_timer.cancel()
+        self.send(self.now_ns())
 
     def on_timer(self):
         """Publish the setpoint in effect; stop a trajectory about to run out in motion."""

@@ -21,8 +21,11 @@ acceleration reversal whatever its length: delta's rest-to-rest moves switch bet
   time, whose acceleration jumps at every knot, a few ms apart);
 * otherwise from the last sample before the change, when that is at least the transport
   ahead (:data:`TRANSPORT_NS`): the bridge stays on one piece;
-* otherwise (the change is imminent) it waits until the change has passed, or until the
-  last moment that gets the first difference in time (``deadline``), and then starts at the
+* otherwise (the change is imminent) it waits until the change has passed (``retry_ns``:
+  the caller asks again then, not only at its next tick, which could keep the same phase
+  to changes at a regular spacing, as the 10 ms knots of the optimal strategies' delta),
+  or until the last moment that gets the first difference in time (``deadline``), and then
+  starts at the
   last sample before the change even so close: should it arrive after that first point,
   the JTC samples it exactly from where it is, whereas a bridge across the change would
   overshoot.
@@ -75,6 +78,7 @@ class Sender:
         self.tick_ns = int(tick_ns)        # how often due() is called at least
         self.a_max = a_max
         self.transport_ns = TRANSPORT_NS
+        self.retry_ns: Optional[int] = None   # when to ask again (after a change), or None
         self.sent = Timeline(4, keep_ns=1_000_000_000)   # what the controller has
         self.first_ns = 0                  # the first point of the last trajectory sent
         self.same = None                   # (timeline, version) found all sent already
@@ -111,6 +115,7 @@ class Sender:
 
         ``force``: send now whatever the window holds (a stop).
         """
+        self.retry_ns = None
         if self.same == (id(checked), checked.version):
             return None                    # nothing was checked since all was sent
         diff = self.first_difference(checked, now_ns)
@@ -138,8 +143,13 @@ class Sender:
             j = m + max(first_point(tt[m:], aa[m:, 3:], now_ns + self.transport_ns,
                                     want), 0)
             deadline = diff - self.min_lead_ns
-            if j == i and not force and now_ns + self.tick_ns < deadline:
-                return None                        # wait until the change has passed
+            if j == i and not force:
+                # the change just passed: its first sample, and the next for the rounding
+                moved = np.abs(aa[m:i + 1, 3] - aa[m, 3]) > ATOL
+                retry = int(tt[m + int(np.argmax(moved))]) + 2_000_000
+                if min(retry, now_ns + self.tick_ns) < deadline:
+                    self.retry_ns = retry if retry < now_ns + self.tick_ns else None
+                    return None                    # wait until the change has passed
             if j == i:
                 j = m + max(first_point(tt[m:], aa[m:, 3:], now_ns, want), 0)
             i = j
