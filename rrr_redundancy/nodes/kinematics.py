@@ -143,7 +143,7 @@ class Kinematics(ParamNode):
                 self.last = res
                 self.min_det = min(self.min_det, float(abs(res.det_a).min()))
                 self.stopped = ''
-                self.send(now)
+                self.send(self.now_ns())     # after the check (ms): from the time it is sent
                 return
             why = res.reason
         self.refuse(why)
