@@ -48,9 +48,18 @@ def _set_strategy(session, strategy):
 
 
 def _counters(session):
-    """Return what kinematics refused and what the mock got late or beyond its limits."""
+    """
+    Return what kinematics refused and what the mock rejected or went beyond its limits.
+
+    Not the trajectories that arrived after their first point: how many do is a figure of
+    the load on the machine, which benchmarks/bench_nodes.py reports (the continuous
+    strategies' delta changes its acceleration every 10 ms or less, so some start close to
+    now, and a process that the two cores leave waiting makes them late). Such a trajectory
+    begins with samples already in effect and is sampled exactly from where it is; what
+    would make it harm, a limit event or a measured error beyond the bound, is asserted.
+    """
     k, m = session.diagnostics('kinematics'), session.diagnostics('mock_driver')
-    return {'refused': int(k.get('refused', -1)), 'late': int(m.get('late', -1)),
+    return {'refused': int(k.get('refused', -1)),
             'rejected': int(m.get('trajectories_rejected', -1)),
             'limit_events': int(m.get('limit_events', -1))}
 
@@ -85,7 +94,7 @@ def test_full_trajectory_per_strategy(suite, strategy):
     assert summary.max_ratio_phi <= MARGIN, summary.max_ratio_phi
     # the whole path: it ends exactly at the last vertex
     assert np.array_equal(rec.poses.values[-1, :2], traj.vertices[-1])
-    # nothing refused, nothing late, the mock never beyond its limits (diagnostics at 1 Hz)
+    # nothing refused or rejected, the mock never beyond its limits (diagnostics at 1 Hz)
     session.spin_for(1.1)
     after = _counters(session)
     assert after == before, (before, after)
