@@ -160,9 +160,17 @@ class RedundancyManager(ParamNode):
 
     @staticmethod
     def new_planning_pool() -> ProcessPoolExecutor:
-        """Return a pool of one spawned worker process (nothing of ROS is forked)."""
-        return ProcessPoolExecutor(max_workers=1, initializer=worker_init,
+        """
+        Return a pool of one spawned worker process (nothing of ROS is forked), started now.
+
+        The worker's start (a Python with numpy, scipy and the strategies: about a second
+        of CPU) happens here rather than at the first plan, where it would take a core
+        from the node processes in the middle of a run.
+        """
+        pool = ProcessPoolExecutor(max_workers=1, initializer=worker_init,
                                    mp_context=multiprocessing.get_context('spawn'))
+        pool.submit(int)
+        return pool
 
     def destroy_node(self):
         """Stop the planning worker, then the node."""

@@ -52,15 +52,26 @@ class PlanResult:
     error: str = ''
 
 
+#: the planning worker's niceness: below the node processes, which it would otherwise
+#: preempt on a machine of few cores (a plan is CPU-bound for up to a few hundred ms)
+WORKER_NICE = 10
+
+
 def worker_init():
     """
-    Make a planning worker process end with the process that started it (Linux).
+    Prepare a planning worker process (Linux): background priority, end with its parent.
 
-    A manager killed (SIGKILL) cannot stop its worker; the kernel then sends it SIGTERM.
+    It runs at niceness :data:`WORKER_NICE`, so that the node processes' callbacks are not
+    delayed while it plans. A manager killed (SIGKILL) cannot stop its worker; the kernel
+    then sends it SIGTERM.
     """
     import ctypes
     import os
     import signal
+    try:
+        os.nice(WORKER_NICE)
+    except OSError:
+        pass
     try:
         libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(1, int(signal.SIGTERM))        # PR_SET_PDEATHSIG
