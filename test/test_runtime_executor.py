@@ -1,11 +1,13 @@
 """Unit tests of the manager's plan executor against the planner core (no ROS spinning)."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from rrr_redundancy.actuator import DeltaActuator
 from rrr_redundancy.mechanism import Mechanism
-from rrr_redundancy.runtime.executor import check_strategy, compute, PlanExecutor
+from rrr_redundancy.runtime.executor import check_strategy, compute, PlanExecutor, PlanResult
 from rrr_redundancy.runtime.planner import PlannerCore
 from rrr_redundancy.runtime.timeline import Timeline
 from rrr_redundancy.strategies import get_strategy, Problem
@@ -332,3 +334,32 @@ def test_the_end_keeps_delta_where_the_plan_leaves_it_when_the_segments_lag(setu
     ex.phase, ex.segment, ex.passed = 'moving', 0, 2
     ex.on_planner_state('done', 10 * MS)
     assert ex.phase == 'done' and ex.delta_cmd == end
+
+
+def test_a_repeated_plan_is_answered_from_the_cache(setup):
+    # the same strategy from the same delta on the same trajectory: the verified answer of
+    # the first run, with the new request's id; a new trajectory or a refusal is not reused
+    mech, act, traj = setup
+    pipe = Pipeline(mech, act, traj, 'discrete')
+    assert pipe.run()
+    first = next(iter(pipe.ex.plan_cache.values()))
+    ex = PlanExecutor(mech, act, 'discrete')
+    ex.set_trajectory(traj)
+    ex.on_measured(0.0, 0.0, 0)
+    ex.on_planner_state('waiting_at_vertex 0', 0)
+    req = ex.plan_request
+    assert ex.cached_answer(req) is None                   # nothing asked before
+    ex.plan_done(compute(req), 10 * MS)
+    again = dataclasses.replace(req, request_id=req.request_id + 1)
+    hit = ex.cached_answer(again)
+    assert hit is not None and hit.request_id == again.request_id
+    assert hit.plan is ex.plan and hit.plan.switches == first.plan.switches
+    assert ex.cached_answer(dataclasses.replace(again, delta=again.delta + 1e-3)) is None
+    assert ex.cached_answer(dataclasses.replace(again, strategy='single')) is None
+    same_path = polygon([[0.45, 0.45], [0.75, 0.45], [0.55, 0.25]], 0.0, 0.6, name='tri')
+    other = dataclasses.replace(again, problem=Problem(mech, same_path, act))
+    assert ex.cached_answer(other) is None                 # another (reloaded) trajectory
+    bad = dataclasses.replace(again, request_id=again.request_id + 1, delta=0.002)
+    ex.plan_request = bad
+    ex.plan_done(PlanResult(bad.request_id, error='refused'), 20 * MS)
+    assert ex.cached_answer(bad) is None

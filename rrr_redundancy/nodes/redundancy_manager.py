@@ -142,6 +142,11 @@ class RedundancyManager(ParamNode):
         req = self.ex.plan_request
         if req is not None and req.request_id != self.asked_id:
             self.asked_id = req.request_id
+            cached = self.ex.cached_answer(req)
+            if cached is not None:                 # answered at the next poll, as the worker
+                self.plans_out.append(cached)
+                self.plan_poll.reset()
+                return
             try:
                 future = self.planning.submit(compute, req)
             except BrokenProcessPool:              # the worker died: a new one

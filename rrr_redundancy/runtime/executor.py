@@ -39,6 +39,7 @@ published before the first measured delta, which becomes the commanded one.
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 from typing import Callable, Dict, List, NamedTuple, Optional, Tuple
@@ -52,6 +53,9 @@ from ..strategies import get_strategy, Problem, StrategyOptions
 
 __all__ = ['check_strategy', 'compute', 'Move', 'PlanExecutor', 'PlanRequest', 'PlanResult',
            'Prediction', 'TaskChunk']
+
+#: verified plans the executor keeps for repeated runs (:meth:`PlanExecutor.cached_answer`)
+PLAN_CACHE_SIZE = 16
 
 #: strategies the node suite refuses, with the reason
 OFFLINE_ONLY = {
@@ -163,6 +167,10 @@ class PlanExecutor:
         self.start_checked = False               # the first chunk checked (mid-run?)
         self.plan_request: Optional[PlanRequest] = None   # filed, not answered yet
         self._request_id = 0
+        # verified answers by (strategy, start segment, delta): a plan depends on nothing
+        # else for one trajectory, and a bench repeats the same few (cleared with it)
+        self.plan_cache: 'collections.OrderedDict[tuple, PlanResult]' = \
+            collections.OrderedDict()
         self._then: Optional[Tuple] = None       # what the answer is for
 
     def _now(self, now_ns: int) -> int:
@@ -199,6 +207,7 @@ class PlanExecutor:
         self.trajectory = trajectory
         self.plan = None
         self.segplans = {}
+        self.plan_cache.clear()
         if self.phase == 'fault':
             if _vertex(self.planner_state or 'idle')[0] not in ('idle', 'done'):
                 return True, f'trajectory {trajectory.name!r} kept; still in fault ' \
@@ -231,11 +240,29 @@ class PlanExecutor:
                                             start_segment, float(delta))
         self._then = then
 
+    def cached_answer(self, req: PlanRequest) -> Optional[PlanResult]:
+        """
+        Return the verified answer to an earlier request equal to ``req``, or None.
+
+        Equal: the same strategy, start segment and delta on the same trajectory (its
+        mechanism, actuator and options are the executor's). The node hands it back through
+        :meth:`plan_done`, as an answer of the worker; refusals are not kept.
+        """
+        hit = self.plan_cache.get((req.strategy, req.start_segment, req.delta))
+        if hit is None or req.problem.trajectory is not self.trajectory:
+            return None
+        self.plan_cache.move_to_end((req.strategy, req.start_segment, req.delta))
+        return dataclasses.replace(hit, request_id=req.request_id)
+
     def plan_done(self, result: PlanResult, now_ns: int):
         """Take the answer to :attr:`plan_request` (an answer to an older one is dropped)."""
         req = self.plan_request
         if req is None or result.request_id != req.request_id:
             return
+        if not result.error and req.problem.trajectory is self.trajectory:
+            self.plan_cache[(req.strategy, req.start_segment, req.delta)] = result
+            while len(self.plan_cache) > PLAN_CACHE_SIZE:
+                self.plan_cache.popitem(last=False)
         self.plan_request, then, self._then = None, self._then, None
         if result.error:
             self.plan = None
