@@ -56,7 +56,7 @@ mock_driver:
     lower: [-6.283185307179586, -6.283185307179586, -6.283185307179586, -0.5]
     upper: [6.283185307179586, 6.283185307179586, 6.283185307179586, 0.5]
     resolution: [0.0004363323129985824, 0.0004363323129985824, 0.0004363323129985824, 4.0e-05]
-    markers_rate_hz: 20.0
+    markers_rate_hz: 10.0
     fault_drop_commands: false
     fault_command_delay: 0.0
     fault_stuck_joint: ''

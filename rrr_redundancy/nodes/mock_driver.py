@@ -81,7 +81,7 @@ class MockDriver(ParamNode):
                            validator=finite_list(4), read_only=True)
         res = self.param('resolution', list(RESOLUTION), 'quantization of the measured '
                          'positions (rad, m)', validator=finite_list(4), read_only=True)
-        self.markers_rate = self.param('markers_rate_hz', 20.0, '/mechanism_markers rate '
+        self.markers_rate = self.param('markers_rate_hz', 10.0, '/mechanism_markers rate '
                                        '(Hz), 0 = off', 0.0, 100.0, read_only=True)
         self.param('fault_drop_commands', False, 'ignore every trajectory')
         self.param('fault_command_delay', 0.0, 'take trajectories over this late (s)', 0.0,
