@@ -6,7 +6,8 @@ The four nodes run as their own processes with their defaults (mock driver). For
 benchmark calls /trajectory_planner/hold at a random time while the trajectory runs. It
 records every /actuator_trajectory kinematics sends (raw: only the stamps and positions are
 read) and finds the first sample that differs from what was in effect before the call: the
-first sample the actuators execute differently. The reaction is that sample's time minus the
+first sample the actuators execute differently (samples beyond the end of what was in
+effect are extensions, not changes). The reaction is that sample's time minus the
 time of the call; the trajectory carrying it must have arrived before it ("in time"). It
 also checks that the motion ends at rest within the hold ramp. Prints a Markdown table.
 
@@ -24,6 +25,21 @@ import numpy as np
 from rrr_redundancy.testing.processes import local_ros_environment, ProcessGroup
 
 NODES = ('mock_driver', 'kinematics', 'redundancy_manager', 'trajectory_planner')
+
+
+def _changed(effect, t, q):
+    """
+    Return (n,) whether each sample (times ``t``, positions ``q``) differs from ``effect``.
+
+    Only where ``effect`` has a sample at the same time: a sample beyond what was in
+    effect extends it, and is no change (a trajectory still queued at the call, for one).
+    """
+    et, eq = effect.window(int(t[0]), int(t[-1]) + 1)
+    idx = np.minimum(np.searchsorted(et, t), max(len(et) - 1, 0))
+    known = (idx < len(et)) & (et[idx] == t) if len(et) else np.zeros(len(t), bool)
+    out = np.zeros(len(t), bool)
+    out[known] = np.any(np.abs(eq[idx[known]] - q[known]) > 1e-12, axis=1)
+    return out
 
 
 def main(argv=None):
@@ -76,6 +92,7 @@ def main(argv=None):
             mon.spin_until(lambda: mon.planner.startswith('running 0'), 10.0, 'running')
             wait = time.monotonic() + rng.uniform(0.02, 0.4)
             mon.spin_until(lambda: time.monotonic() > wait, 2.0, 'the random time')
+            mon.executor.spin_once(timeout_sec=0.0)     # what has come is in effect
             before = len(got)
             effect = Timeline(4)
             for _, t, q in got:
@@ -86,13 +103,9 @@ def main(argv=None):
             mon.spin_until(lambda: mon.planner.startswith('held'), 5.0, 'held')
             reaction = in_time = None
             for receipt, t, q in got[before:]:
-                prev = effect.window(int(t[0]), int(t[-1]) + 1)
-                n = min(len(prev[0]), len(t))
-                same = np.zeros(len(t), bool)
-                same[:n] = (prev[0][:n] == t[:n]) & np.all(
-                    np.abs(prev[1][:n] - q[:n]) <= 1e-12, axis=1)
-                if not same.all():
-                    first = int(t[int(np.argmin(same))])
+                changed = _changed(effect, t, q)
+                if changed.any():
+                    first = int(t[int(np.argmax(changed))])
                     reaction = (first - t_call) * 1e-6
                     in_time = receipt < first
                     break
@@ -122,7 +135,8 @@ def main(argv=None):
           f'{sum(1 for r in rows if r[1])} / {len(rows)} | '
           f'{sum(1 for r in rows if r[2])} / {len(rows)} |')
     print('\nreaction: the first actuator sample that differs from what was in effect at the '
-          'call, minus the time of the call (the planner splices a hold 45 ms ahead).')
+          'call, minus the time of the call (the planner splices a hold its lead_time, 45 ms, '
+          'ahead).')
     return 0
 
 
