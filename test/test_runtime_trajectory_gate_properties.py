@@ -11,7 +11,7 @@ checks that the singularity guard was exercised.
 
 import math
 
-from hypothesis import given, HealthCheck, settings, strategies as st
+from hypothesis import example, given, HealthCheck, settings, strategies as st
 import numpy as np
 from rrr_redundancy.mechanism import Mechanism
 from rrr_redundancy.runtime.trajectory_gate import derivatives, TrajectoryGate
@@ -36,8 +36,15 @@ def _samples(start_pose, start_delta, end_pose, end_delta, n, t0):
     return t0 + MS * np.arange(1, n + 1, dtype=np.int64), p, d
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# Derandomized: the same draws on every run. About 1 % of the drawn chunks cross a type-2
+# singularity, so the guard was exercised only by the luck of the draws (a full run failed
+# the guard test once): the example below crosses one (|det A| 4e-4 at its sample 56).
+@settings(max_examples=60, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(chunk, min_size=3, max_size=12))
+@example([((0.3056342217727094, 0.2756517836917211, -0.11910627868612284), 0.4704494067485071,
+           60, 'continue'),
+          ((0.6, 0.36, 0.0), 0.0, 40, 'continue'), ((0.6, 0.37, 0.0), 0.0, 40, 'continue')])
 def test_every_accepted_sample_keeps_every_invariant(chunks):
     gate = TrajectoryGate(MECH, DET_HARD, LIMITS, V_MAX, A_MAX)
     last_pose, last_delta, t = np.array([0.6, 0.35, 0.0]), 0.0, 10 * 10 ** 9
