@@ -13,7 +13,7 @@ goes: a node pays its idle floor, plus each of its timers, streams and subscript
 its rate. A second table times, in this process, building and serializing a message and
 reading one back, through rclpy and through :mod:`rrr_redundancy.runtime.cdr`.
 
-Run: ``.venv/bin/python benchmarks/bench_rclpy.py [--seconds 10] [--rate 100]``
+Run: ``.venv/bin/python benchmarks/bench_rclpy.py [--seconds 20] [--rate 100]``
 (LOCALHOST discovery and a random ROS_DOMAIN_ID unless set).
 """
 
@@ -92,6 +92,7 @@ CASES = (
     ('timer + PoseStamped built and published', 'pose_msg', None),
     ('timer + PoseStamped published as CDR bytes', 'pose_raw', None),
     ('timer + JointState built and published', 'joints_msg', None),
+    ('timer + JointState published as CDR bytes', 'joints_raw', None),
     ('JointState subscription, message', 'sub_msg', 'joints_raw'),
     ('JointState subscription, CDR bytes (raw=True)', 'sub_raw', 'joints_raw'),
 )
@@ -166,7 +167,7 @@ def codec_rows():
 def main(argv=None):
     """Run every case and print the table."""
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    p.add_argument('--seconds', type=float, default=10.0, help='measured time per case (s)')
+    p.add_argument('--seconds', type=float, default=20.0, help='measured time per case (s)')
     p.add_argument('--rate', type=float, default=100.0, help='rate of every element (Hz)')
     args = p.parse_args(argv)
     local_ros_environment('bench-rclpy-log-')
@@ -176,11 +177,12 @@ def main(argv=None):
         rows.append((label, *_run(kind, feeder, args.seconds, args.rate)))
     idle = rows[0][1]
     print(f'## rclpy elements at {args.rate:g} Hz, {args.seconds:g} s each, EventsExecutor\n')
-    print('| element | CPU [% of a core] | callbacks | CPU per callback above idle [ms] '
+    print('| element | CPU [% of a core] | callbacks (start-up included) | CPU per callback '
+          'above idle [ms] '
           '| feeder CPU [%] |')
     print('|---|---:|---:|---:|---:|')
     for label, cpu, feeder, n in rows:
-        per = 10.0 * (cpu - idle) * args.seconds / n if n else float('nan')
+        per = 10.0 * (cpu - idle) / args.rate if n else float('nan')   # ms per callback
         print(f'| {label} | {cpu:.2f} | {n} | {per:.3f} | '
               f'{"" if feeder is None else f"{feeder:.2f}"} |')
     print('\n## Messages: build and serialize, deserialize and read (us, best of 5)\n')
