@@ -413,7 +413,7 @@ def spline_coefficients(pa, va, aa, pb, vb, ab, duration_s, degree: int) -> np.n
     return c
 
 
-def _evaluate(coef: np.ndarray, tau: np.ndarray):
+def evaluate_spline(coef: np.ndarray, tau: np.ndarray):
     """Evaluate coefficients (k, m, 6) at tau (k,) s: positions, velocities, accelerations."""
     t = tau[:, None]
     p = np.zeros(coef.shape[:2])
@@ -619,7 +619,7 @@ class ActiveTrajectory:
         if idx.size:
             if self._method == 'splines':
                 tau = (t[moving] - self._knots[idx]) / NS_PER_S
-                pos[moving], vel[moving], acc[moving] = _evaluate(self._coef[idx], tau)
+                pos[moving], vel[moving], acc[moving] = evaluate_spline(self._coef[idx], tau)
             else:
                 row = np.where(idx == 0, 0, idx + 1)   # the state, else the next point
                 pos[moving] = self._ext_pos[row]

@@ -39,7 +39,7 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
-from .jtc import spline_coefficients
+from .jtc import evaluate_spline, spline_coefficients
 from .timeline import Timeline
 from .trajectory_gate import ACCELERATION_CHANGE, derivatives, first_point
 
@@ -77,7 +77,6 @@ class Sender:
         self.min_lead_ns = int(min_lead_ns)
         self.tick_ns = int(tick_ns)        # how often due() is called at least
         self.a_max = a_max
-        self.transport_ns = TRANSPORT_NS
         self.retry_ns: Optional[int] = None   # when to ask again (after a change), or None
         self.sent = Timeline(4, keep_ns=1_000_000_000)   # what the controller has
         self.first_ns = 0                  # the first point of the last trajectory sent
@@ -140,7 +139,7 @@ class Sender:
             # change to pass while the deadline allows, and at the deadline the last sample
             # before the change all the same: a trajectory that arrives after its first
             # point is sampled exactly from where it is, a bridge across a switch is not
-            j = m + max(first_point(tt[m:], aa[m:, 3:], now_ns + self.transport_ns,
+            j = m + max(first_point(tt[m:], aa[m:, 3:], now_ns + TRANSPORT_NS,
                                     want), 0)
             deadline = diff - self.min_lead_ns
             if j == i and not force:
@@ -182,15 +181,12 @@ class Sender:
         coef = spline_coefficients(sq, sv, sa, np.broadcast_to(qq[i], sq.shape),
                                    np.broadcast_to(vv[i], sq.shape),
                                    np.broadcast_to(aa[i], sq.shape), dur, 5)
-        tau = np.arange(int(round(dur.max() * 1e3)) + 1) * 1e-3            # (L,) s
-        tau = np.minimum(tau[None, :], dur[:, None])[:, :, None]          # (K, L, 1)
-        c = coef[:, None, :, :]                                            # (K, 1, 4, 6)
-        acc = 2 * c[..., 2] + tau * (6 * c[..., 3] + tau * (12 * c[..., 4] +
-                                                            tau * 20 * c[..., 5]))
+        n_tau = int(round(dur.max() * 1e3)) + 1                           # L
+        tau = np.minimum(np.arange(n_tau)[None, :] * 1e-3, dur[:, None])   # (K, L) s
+        pos, _, acc = evaluate_spline(np.repeat(coef, n_tau, axis=0), tau.reshape(-1))
+        pos, acc = pos.reshape(len(st), n_tau, -1), acc.reshape(len(st), n_tau, -1)
         if not np.all(np.abs(acc) <= np.asarray(self.a_max, dtype=float) * (1 + 1e-9)):
             return False
-        pos = c[..., 0] + tau * (c[..., 1] + tau * (c[..., 2] + tau * (
-            c[..., 3] + tau * (c[..., 4] + tau * c[..., 5]))))
         # the checked sample at the same time (the bridge's end repeats point i)
-        at = np.searchsorted(tt, st)[:, None] + np.arange(tau.shape[1])[None, :]
+        at = np.searchsorted(tt, st)[:, None] + np.arange(n_tau)[None, :]
         return bool(np.all(np.abs(pos - qq[np.minimum(at, i)]) <= BRIDGE_TOL))
