@@ -195,19 +195,19 @@ class _Reader:
             raise ValueError(f'{what} at byte {self.o} runs past the end ({len(self.data)} '
                              f'bytes)')
 
+    def unpack(self, fmt: str, size: int, align: int, what: str) -> tuple:
+        """Read ``size`` bytes of struct format ``fmt`` (little endian) at ``align``."""
+        self.o += _pad(self.o, align)
+        self._need(size, what)
+        vals = struct.unpack_from('<' + fmt, self.data, self.o)
+        self.o += size
+        return vals
+
     def u32(self, what: str) -> int:
-        self.o += _pad(self.o, 4)
-        self._need(4, what)
-        (v,) = struct.unpack_from('<I', self.data, self.o)
-        self.o += 4
-        return v
+        return self.unpack('I', 4, 4, what)[0]
 
     def i32(self, what: str) -> int:
-        self.o += _pad(self.o, 4)
-        self._need(4, what)
-        (v,) = struct.unpack_from('<i', self.data, self.o)
-        self.o += 4
-        return v
+        return self.unpack('i', 4, 4, what)[0]
 
     def string(self, what: str) -> str:
         n = self.u32(what)
@@ -365,13 +365,7 @@ def encode_pose_stamped(stamp_ns: int, frame_id: str, position, orientation) -> 
 
 def _read_doubles(r: _Reader, what: str) -> Tuple[float, ...]:
     n = r.u32(what)
-    if n == 0:
-        return ()
-    r.o += _pad(r.o, 8)
-    r._need(8 * n, what)
-    vals = struct.unpack_from(f'<{n}d', r.data, r.o)
-    r.o += 8 * n
-    return vals
+    return r.unpack(f'{n}d', 8 * n, 8, what) if n else ()
 
 
 def decode_joint_state(data: bytes) -> JointStateArrays:
