@@ -65,6 +65,11 @@ OFFLINE_ONLY = {
 }
 
 
+def _plan_key(req: PlanRequest) -> tuple:
+    """Return what a plan depends on for one trajectory: strategy, start segment, delta."""
+    return req.strategy, req.start_segment, req.delta
+
+
 class TaskChunk(NamedTuple):
     """Poses with their delta at absolute times: what kinematics turns into actuators."""
 
@@ -248,10 +253,10 @@ class PlanExecutor:
         mechanism, actuator and options are the executor's). The node hands it back through
         :meth:`plan_done`, as an answer of the worker; refusals are not kept.
         """
-        hit = self.plan_cache.get((req.strategy, req.start_segment, req.delta))
+        hit = self.plan_cache.get(_plan_key(req))
         if hit is None or req.problem.trajectory is not self.trajectory:
             return None
-        self.plan_cache.move_to_end((req.strategy, req.start_segment, req.delta))
+        self.plan_cache.move_to_end(_plan_key(req))
         return dataclasses.replace(hit, request_id=req.request_id)
 
     def plan_done(self, result: PlanResult, now_ns: int):
@@ -260,7 +265,7 @@ class PlanExecutor:
         if req is None or result.request_id != req.request_id:
             return
         if not result.error and req.problem.trajectory is self.trajectory:
-            self.plan_cache[(req.strategy, req.start_segment, req.delta)] = result
+            self.plan_cache[_plan_key(req)] = result
             while len(self.plan_cache) > PLAN_CACHE_SIZE:
                 self.plan_cache.popitem(last=False)
         self.plan_request, then, self._then = None, self._then, None
