@@ -134,3 +134,14 @@ def test_pose_stamped_against_rclpy():
     assert (p.x, p.y, p.z, q.x, q.y, q.z, q.w) == (0.6, 0.35, 0.0, 0.0, 0.0, 0.38, 0.925)
     with pytest.raises(ValueError, match='3 coordinates and 4 quaternion'):
         encode_pose_stamped(0, '', (1.0, 2.0), (0.0, 0.0, 0.0, 1.0))
+
+
+def test_joint_state_of_a_message_and_of_its_bytes_agree():
+    from rrr_redundancy.runtime.messages import joint_state_of, joint_values
+    msg = JointState(name=['delta', 'theta_1'], position=[0.01, math.nan], velocity=[0.5, 1.0])
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 1_797_320_000, 123_456_789
+    a, b = joint_state_of(msg), joint_state_of(serialize_message(msg))
+    assert (a.stamp_ns, a.name, a.velocity, a.effort) == (b.stamp_ns, b.name, b.velocity, ())
+    assert np.array_equal(a.position, b.position, equal_nan=True)
+    assert joint_values(b, ('delta',)) == {'delta': (0.01, 0.5)}
+    assert joint_values(b, ('theta_2',)) is None
