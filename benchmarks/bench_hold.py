@@ -119,11 +119,13 @@ def main(argv=None):
             assert mon.call(hold, SetBool.Request(data=False)).success
             mon.spin_until(lambda: mon.planner == 'done', 30.0, 'the end of the run')
     finally:
-        if mon is not None:
-            mon.close()
-        rclpy.try_shutdown()
-        group.stop()
-        group.cleanup_shm()
+        try:
+            if mon is not None:
+                mon.close()
+        finally:                                     # the nodes go whatever happened above
+            rclpy.try_shutdown()
+            group.stop()
+            group.cleanup_shm()
 
     reactions = np.array([r[0] for r in rows if r[0] is not None])
     print(f'## Hold reaction: {len(rows)} holds at random times in segment 0 of t_I, one '

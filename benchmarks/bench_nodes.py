@@ -137,14 +137,20 @@ def main(argv=None):
         mon.spin_until(lambda: all(n in mon.diag for n in NODES[1:]), 5.0,
                        'the diagnostics')
     finally:
-        if mon is not None:
-            mon.close()
-        if idle is not None:
-            idle.terminate()
-            idle.wait(10)
-        rclpy.try_shutdown()
-        group.stop()
-        group.cleanup_shm()
+        try:
+            if mon is not None:
+                mon.close()
+            if idle is not None:
+                idle.terminate()
+                try:
+                    idle.wait(10)
+                except subprocess.TimeoutExpired:    # deaf to SIGTERM: it must not stay
+                    idle.kill()
+                    idle.wait(10)
+        finally:                                     # the nodes go whatever happened above
+            rclpy.try_shutdown()
+            group.stop()
+            group.cleanup_shm()
 
     def d(node, key):
         return _diag(mon, node, key)
