@@ -23,8 +23,8 @@ def ros_context():
     """Yield a private, initialized rclpy context (shut down afterwards)."""
     _require_ros_env()
     import rclpy
-    from rrr_redundancy.testing.processes import fastdds_segments, remove_unused_segments
-    before = fastdds_segments()
+    from rrr_redundancy.testing.processes import node_shm_files, remove_unused_segments
+    before = node_shm_files()
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     try:

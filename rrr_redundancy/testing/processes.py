@@ -39,6 +39,21 @@ def fastdds_segments():
         return set()
 
 
+def node_shm_files():
+    """
+    Return the /dev/shm files a node process may leave when it is killed.
+
+    Fast DDS's segments, and the named semaphores (``sem.mp-*``) of the manager's planning
+    pool: multiprocessing's resource tracker unlinks those, but a node killed with its
+    process group takes its tracker with it.
+    """
+    try:
+        sems = {p.name for p in SHM.iterdir() if p.name.startswith('sem.mp-')}
+    except OSError:
+        sems = set()
+    return fastdds_segments() | sems
+
+
 def _mapped_segments():
     """Return the names of /dev/shm files mapped or open by any live process."""
     used = set()
@@ -111,8 +126,8 @@ def ros_args(params: Optional[Dict[str, object]] = None, params_file: Optional[s
 
 
 def remove_unused_segments(before):
-    """Remove the Fast DDS segments not in ``before`` that no live process uses; return them."""
-    new = fastdds_segments() - set(before)
+    """Remove the node files not in ``before`` that no live process uses; return them."""
+    new = node_shm_files() - set(before)
     if not new:
         return []
     used = _mapped_segments()
@@ -149,7 +164,7 @@ class ProcessGroup:
         self.env = dict(os.environ if env is None else env)
         self.env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
         self.env.setdefault('PYTHONUNBUFFERED', '1')
-        self.shm_before = fastdds_segments()
+        self.shm_before = node_shm_files()
         self.logs = {}
         self.killed: List[subprocess.Popen] = []
 
@@ -235,7 +250,7 @@ class ProcessGroup:
         self.cleanup_shm()
 
     def cleanup_shm(self):
-        """Remove Fast DDS segments created since start that no live process uses."""
+        """Remove the node files created since start that no live process uses."""
         return remove_unused_segments(self.shm_before)
 
     def __enter__(self):
