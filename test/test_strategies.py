@@ -277,6 +277,35 @@ def test_delta_profiles_respect_the_limits_up_to_every_vertex(name, tri):
             assert nxt.reconfiguration.delta_from == pytest.approx(prev.knot_delta[-1])
 
 
+@pytest.mark.parametrize('name', ['continuous', 'semi_continuous', 'continuous_optimal',
+                                  'semi_continuous_optimal'])
+def test_delta_changes_its_acceleration_only_at_the_lattice_knots(name):
+    """
+    Delta is piecewise quadratic on the lattice's 10 ms knots, for the trackers too.
+
+    A JTC bridges a new trajectory exactly only within one piece (runtime.sending); a tracker
+    that re-decided every 1 ms changed delta's acceleration at almost every sample.
+    """
+    problem = Problem(MECH, HARD)
+    plan = get_strategy(name).plan(problem)
+    step = problem.options.lattice_dt
+    moving = 0
+    for sp in plan.segments:
+        if sp.constant:
+            continue
+        assert np.allclose(np.diff(sp.knot_t), step, rtol=0, atol=1e-12), name
+        t = np.arange(int(round(sp.knot_t[-1] / 1e-3)) + 1) * 1e-3
+        d, _ = sp.delta_at(t)
+        acc = np.diff(d, 2) / 1e-6                        # at t[1:-1]
+        inside = np.abs(np.remainder(t[1:-1] / step + 0.5, 1.0) - 0.5) > 1e-6   # not a knot
+        moving += int(np.any(acc != 0.0))
+        piece = np.floor(t[1:-1] / step + 1e-9).astype(int)
+        for k in np.unique(piece[inside]):
+            a = acc[inside & (piece == k)]
+            assert np.ptp(a) <= 1e-6 * max(1.0, np.abs(a).max()), (name, sp.index, k)
+    assert moving, name
+
+
 def test_a_combined_delta_and_phi_move_follows_the_checked_straight_path():
     from rrr_redundancy.strategies import Reconfiguration
     rec = Reconfiguration(1, (0.5, 0.4), 0.1, 0.4, 0.2, -0.5, 0.0, False, 3.0, 15.0, 3.0, 15.0)

@@ -17,8 +17,8 @@ acceleration reversal whatever its length: delta's rest-to-rest moves switch bet
   acceleration limits (``a_max``, the gate's): a profile whose acceleration varies
   continuously changes it at every sample, and its bridge follows it to a fraction of a
   micrometre, whereas the bridge across a switch of a rest-to-rest move overshoots, and so
-  does the bridge across a knot of the continuous strategies' delta (a cubic Hermite in
-  time, whose acceleration jumps at every knot, a few ms apart);
+  does the bridge across a knot of the continuous strategies' delta (piecewise quadratic
+  on the lattice's 10 ms knots, the trackers' too: its acceleration jumps at every knot);
 * otherwise from the last sample before the change, when that is at least the transport
   ahead (:data:`TRANSPORT_NS`): the bridge stays on one piece;
 * otherwise (the change is imminent) it waits until the change has passed (``retry_ns``:

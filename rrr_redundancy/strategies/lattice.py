@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import functools
 import math
-from typing import NamedTuple, Optional
+from typing import Optional
 
 import numpy as np
 
@@ -226,10 +226,3 @@ def _segments_from_path(problem, lattice, start_segment, delta, velocity, moves,
         kt = lattice.t[k0:k1 + 1] - lattice.t[k0]
         segs.append(SegmentPlan(seg.index, seg.phi, rec, kt, kd, kv))
     return segs
-
-
-class _FineLattice(NamedTuple):
-    """The time grid of a tracker path: times (n,) in s and the step index of every vertex."""
-
-    t: np.ndarray
-    k_vertex: np.ndarray

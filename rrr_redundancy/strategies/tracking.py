@@ -22,7 +22,7 @@ import numpy as np
 
 from .base import _start, Strategy
 from .constant import _DiscreteBase
-from .lattice import _FineLattice, _segments_from_path
+from .lattice import _segments_from_path
 from .options import StrategyError
 from .plan import Plan
 
@@ -114,7 +114,7 @@ class ContinuousTracking(Strategy):
     reconfigure_at_vertices = False
 
     def plan(self, problem, start_segment=0, current_delta=None):
-        """Run a rate- and acceleration-limited tracker on the pointwise optimum."""
+        """Track the pointwise optimum within the v/a limits, one acceleration per lattice step."""
         d = _start(problem, start_segment, current_delta)
         lat = problem.lattice(start_segment)
         act = problem.actuator
@@ -125,34 +125,33 @@ class ContinuousTracking(Strategy):
         else:
             lo, hi = problem.safe_interval(problem.trajectory.vertex_pose(start_segment), d)
             first = float(target[0]) if lo <= target[0] <= hi else lat.best_within(0, lo, hi)
-        dt = problem.options.dt
-        sub = max(int(round(lat.dt / dt)), 1)
-        step = lat.dt / sub
+        # one acceleration per lattice step (10 ms), as the lattice's optimal motions: delta
+        # is piecewise quadratic on the same knots, which a JTC bridges exactly within a step
+        # (runtime.sending); re-deciding every 1 ms made it change at almost every sample
+        step = lat.dt
         n_t = len(lat.t)
-        t_fine = lat.t0 + step * np.arange((n_t - 1) * sub + 1)
-        r = np.interp(t_fine, lat.t, target)
+        r = target
         rv = np.gradient(r, step)
-        pos = np.empty_like(t_fine)
-        vel = np.empty_like(t_fine)
+        pos = np.empty(n_t)
+        vel = np.empty(n_t)
         x, v = first, 0.0
         moves = {}
-        vertex_fine = {int(k) * sub: int(k) for k in lat.k_vertex[1:-1]}
+        vertices = {int(k) for k in lat.k_vertex[1:-1]}
         a_max, v_max = act.a_max, act.v_max
         s_lo, s_hi = act.stroke
         # delta comes to rest where it may be reconfigured (every interior vertex for
         # semi_continuous) and at the end: a reconfiguration is a rest-to-rest move
-        stops = sorted(set(vertex_fine) if self.reconfigure_at_vertices else set())
-        stops.append(len(t_fine) - 1)
-        for n in range(len(t_fine)):
-            if self.reconfigure_at_vertices and n in vertex_fine:
-                k = vertex_fine[n]
-                seg = problem.trajectory.segments[start_segment + list(lat.k_vertex).index(k)]
+        stops = sorted(vertices) if self.reconfigure_at_vertices else []
+        stops.append(n_t - 1)
+        for n in range(n_t):
+            if self.reconfigure_at_vertices and n in vertices:
+                seg = problem.trajectory.segments[start_segment + list(lat.k_vertex).index(n)]
                 want = segment_optimum(problem, seg.index, x, notes)
                 if want != x:
-                    moves[k] = (x, want)
+                    moves[n] = (x, want)
                     x, v = want, 0.0
             pos[n], vel[n] = x, v
-            if n == len(t_fine) - 1:
+            if n == n_t - 1:
                 break
             acc = _tracker_acceleration(x, v, r[n], rv[n], step, v_max, a_max, s_lo, s_hi)
             remaining = next(m for m in stops if m > n) - n - 1      # steps after this one
@@ -161,9 +160,7 @@ class ContinuousTracking(Strategy):
             acc = (v1 - v) / step
             x = x + v * step + 0.5 * acc * step * step
             v = v1
-        fine = _FineLattice(t_fine, lat.k_vertex * sub)
-        segs = _segments_from_path(problem, fine, start_segment, pos, vel,
-                                   {k * sub: m for k, m in moves.items()}, d)
+        segs = _segments_from_path(problem, lat, start_segment, pos, vel, moves, d)
         return Plan(self.name, segs, notes)
 
 
