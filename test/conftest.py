@@ -18,6 +18,37 @@ def _require_ros_env():
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 
+@pytest.fixture(autouse=True, scope='module')
+def no_node_left_behind(request):
+    """
+    Fail the module that leaves node processes alive on the session's domain, and kill them.
+
+    A node left running (a teardown that raised, a benchmark's orphan) talks to every later
+    test's nodes on the same domain: their failures would be reported far from the cause.
+    """
+    yield
+    domain = os.environ.get('ROS_DOMAIN_ID')
+    if not domain:
+        return
+    import signal
+    import time
+    from rrr_redundancy.testing.processes import node_processes
+    deadline = time.monotonic() + 5.0          # a group being stopped gets its bounded wait
+    left = node_processes(domain)
+    while left and time.monotonic() < deadline:
+        time.sleep(0.1)
+        left = node_processes(domain)
+    for pid, _ in left:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    if left:
+        pytest.fail(f'{request.module.__name__} left {len(left)} process(es) on ROS_DOMAIN_ID '
+                    f'{domain}, now killed: ' + '; '.join(f'{pid} {cmd[:120]}'
+                                                          for pid, cmd in left))
+
+
 @pytest.fixture(scope='module')
 def ros_context():
     """Yield a private, initialized rclpy context (shut down afterwards)."""

@@ -1,4 +1,4 @@
-"""ProcessGroup: a node killed with SIGKILL leaves no Fast DDS segment behind after stop()."""
+"""The test helpers for node processes: segments left by a killed node, nodes left alive."""
 
 import os
 import signal
@@ -26,3 +26,27 @@ def test_sigkilled_node_segments_are_removed(tmp_path):
     # new segments still in use belong to other live processes (e.g. a concurrent test run)
     left = fastdds_segments() - before - _mapped_segments()
     assert not left, left
+
+
+def test_node_processes_finds_only_this_domains_nodes():
+    import subprocess
+    import sys
+    from rrr_redundancy.testing.processes import node_processes
+    code = ['-c', 'import time; time.sleep(60)', 'rrr_redundancy.nodes.kinematics']
+    env = dict(os.environ, ROS_DOMAIN_ID='231')
+    here = subprocess.Popen([sys.executable, *code], env=env)
+    other = subprocess.Popen([sys.executable, *code], env=dict(env, ROS_DOMAIN_ID='232'))
+    try:
+        deadline = time.monotonic() + 10.0
+        found = []
+        while here.pid not in found and time.monotonic() < deadline:
+            time.sleep(0.05)
+            found = [pid for pid, _ in node_processes('231')]
+        assert found == [here.pid], found                 # not the other domain, not us
+        here.kill()
+        here.wait(10.0)                                   # reaped: gone from /proc
+        assert node_processes('231') == []
+    finally:
+        for p in (here, other):
+            p.kill()
+            p.wait(10.0)

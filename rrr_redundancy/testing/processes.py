@@ -77,6 +77,47 @@ def _mapped_segments():
     return used
 
 
+def _ancestors() -> set:
+    """Return the pids of this process and of its ancestors."""
+    pids, pid = set(), os.getpid()
+    while pid > 1 and pid not in pids:
+        pids.add(pid)
+        try:
+            pid = int(Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[1])
+        except (OSError, ValueError, IndexError):
+            break
+    return pids
+
+
+def node_processes(domain_id: str) -> List[tuple]:
+    """
+    Return [(pid, command line)] of the live processes of this package on ``domain_id``.
+
+    Any process but this one and its ancestors whose command line runs a module of this
+    package (a node), a benchmark or ``rrr-mock-run``, and whose environment has
+    ``ROS_DOMAIN_ID=domain_id``: they would talk to the next test's nodes. Zombies are left
+    out (they cannot talk).
+    """
+    found = []
+    want = f'ROS_DOMAIN_ID={domain_id}'.encode()
+    mine = _ancestors()
+    for proc in Path('/proc').iterdir():
+        if not proc.name.isdigit() or int(proc.name) in mine:
+            continue
+        try:
+            cmd = (proc / 'cmdline').read_bytes().replace(b'\0', b' ').decode(errors='replace')
+            if not any(k in cmd for k in ('rrr_redundancy.', 'rrr-mock-run', 'bench_')):
+                continue
+            if (proc / 'stat').read_text().rsplit(')', 1)[1].split()[0] == 'Z':
+                continue
+            if want not in (proc / 'environ').read_bytes().split(b'\0'):
+                continue
+        except OSError:
+            continue
+        found.append((int(proc.name), cmd.strip()))
+    return found
+
+
 def local_ros_environment(log_prefix: str, domain_id: Optional[int] = None):
     """
     Set the environment of a local ROS session unless already set (os.environ).
