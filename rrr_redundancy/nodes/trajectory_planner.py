@@ -276,11 +276,15 @@ class TrajectoryPlanner(ParamNode):
         return response
 
     def publish_diagnostics(self):
-        """Publish the planner's diagnostics."""
+        """Publish the planner's diagnostics: ERROR while a manager episode lasts, else OK."""
         now = self.now_ns()
         _, _, tau, state = self.core.sample_at(now)
         traj = self.core.trajectory
-        self.publish_status(DiagnosticStatus.OK[0], state, {
+        level, message = DiagnosticStatus.OK[0], state
+        if self.manager_hold:       # until the manager is back executing (or its reset)
+            level = DiagnosticStatus.ERROR[0]
+            message = f'{self.manager_hold}: held' if self.manager_held else self.manager_hold
+        self.publish_status(level, message, {
             'state': state, 'trajectory': traj.name, 'duration_s': traj.duration,
             'motion_time_s': tau, 'trajectories_published': self.published,
             'samples_published': self.samples,
