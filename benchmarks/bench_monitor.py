@@ -44,6 +44,21 @@ class LeanMonitor:
             self.diag[s.name] = status_values(s)
             self.diag_at[s.name] = time.monotonic()
 
+    def suite_ready(self) -> bool:
+        """
+        Return whether a start would be taken at once by every node.
+
+        The planner's state and every node's diagnostics have come, and the manager's show
+        the measured delta and a plan (it has the trajectory). Before that, a start makes
+        the manager forward a chunk it received before it could (kinematics refuses it: it
+        ends too soon to be sent) and count the samples it dropped meanwhile.
+        """
+        m = self.diag.get('redundancy_manager', {})
+        return (self.planner is not None
+                and all(n in self.diag for n in ('kinematics', 'mock_driver'))
+                and m.get('planned_switches', '') != ''
+                and m.get('delta_measured_m', 'nan') != 'nan')
+
     def spin_once(self):
         """Handle what has arrived (waits up to 10 ms)."""
         self.executor.spin_once(timeout_sec=0.01)
