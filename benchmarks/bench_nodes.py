@@ -13,7 +13,8 @@ soak), and reads everything else from /diagnostics. Prints a Markdown table of
 * resident memory growth of each process from the end of the first run to the end;
 * runs completed, faults, and what was lost: task or actuator trajectories refused
   (kinematics, mock), trajectories published by kinematics and not received by the mock,
-  samples the manager dropped as already past, mock limit events;
+  samples already past at the manager that no earlier chunk had forwarded, mock limit
+  events;
 * trajectories that arrived at the mock after their first point ("late") and the lead
   time (arrival before the first point) p1 / p50 / min.
 

@@ -363,3 +363,24 @@ def test_a_repeated_plan_is_answered_from_the_cache(setup):
     ex.plan_request = bad
     ex.plan_done(PlanResult(bad.request_id, error='refused'), 20 * MS)
     assert ex.cached_answer(bad) is None
+
+
+def test_only_samples_never_forwarded_count_as_dropped(setup):
+    # the chunks overlap (each covers the preview horizon): the past head of a late chunk
+    # was forwarded by the one before and is not lost; a gap beyond it is
+    mech, act, traj = setup
+    core = PlannerCore(traj, lead_ns=30 * MS)
+    core.start(0)
+    ex = PlanExecutor(mech, act, 'discrete', lead_ns=30 * MS)
+    ex.set_trajectory(traj)
+    ex.on_measured(0.0, 0.0, 0)
+    first = ex.on_chunk(core.chunk(0), 0)
+    assert first is not None and ex.dropped_samples == 0
+    late = core.chunk(50 * MS)                   # handled 60 ms after it was published
+    assert late.t_ns[0] < 110 * MS <= first.t_ns[-1]
+    ex.on_chunk(late, 110 * MS)
+    assert ex.dropped_samples == 0
+    gap = core.chunk(400 * MS)                   # nothing between: handled 500 ms late
+    ex.on_chunk(gap, 900 * MS)
+    past = gap.t_ns[(gap.t_ns <= 900 * MS) & (gap.t_ns > late.t_ns[-1])]
+    assert len(past) > 0 and ex.dropped_samples == len(past)

@@ -167,7 +167,8 @@ class PlanExecutor:
         self.want_hold = False                   # ask the planner to hold
         self.want_resume = False                 # ask the planner to resume (after reset)
         self.recovering = False                  # the settling is a reset's, not a vertex's
-        self.dropped_samples = 0                 # samples already past when forwarded
+        self.dropped_samples = 0                 # samples past before any was forwarded
+        self.forwarded_until_ns = None           # the last sample time forwarded
         self.dirty = False                       # delta changed: republish (republish())
         self.start_checked = False               # the first chunk checked (mid-run?)
         self.plan_request: Optional[PlanRequest] = None   # filed, not answered yet
@@ -657,9 +658,11 @@ class PlanExecutor:
         """
         Return the samples of the planner's latest chunk after ``now_ns``, with their delta.
 
-        None if nothing is left. Forwarded (``own`` false), the samples already past are
-        counted in ``dropped_samples``; republished after a change of the manager's own
-        (``own``), they are the ones sent before.
+        None if nothing is left. Forwarded (``own`` false), the samples already past that no
+        earlier chunk forwarded are counted in ``dropped_samples``: the chunks overlap (each
+        covers the preview horizon), so the past head of a late chunk was forwarded before;
+        republished after a change of the manager's own (``own``), they are the ones sent
+        before.
         """
         c = self.future
         if c is None or self.measured is None:
@@ -667,10 +670,14 @@ class PlanExecutor:
         self.dirty = False
         keep = c.t_ns > now_ns
         if not own:
-            self.dropped_samples += int(np.count_nonzero(~keep))
+            lost = ~keep if self.forwarded_until_ns is None else \
+                ~keep & (c.t_ns > self.forwarded_until_ns)
+            self.dropped_samples += int(np.count_nonzero(lost))
         if not keep.any():
             return None
         t, tau = c.t_ns[keep], c.tau[keep]
+        self.forwarded_until_ns = int(t[-1]) if self.forwarded_until_ns is None else \
+            max(self.forwarded_until_ns, int(t[-1]))
         return TaskChunk(t, c.pose[keep], self.delta_of(t, tau))
 
     def republish(self, now_ns: int) -> Optional[TaskChunk]:
