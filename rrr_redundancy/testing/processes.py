@@ -77,13 +77,18 @@ def _mapped_segments():
     return used
 
 
+def _stat(pid) -> List[str]:
+    """Return the fields of /proc/<pid>/stat after the command name: state, ppid, ..."""
+    return Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+
+
 def _ancestors() -> set:
     """Return the pids of this process and of its ancestors."""
     pids, pid = set(), os.getpid()
     while pid > 1 and pid not in pids:
         pids.add(pid)
         try:
-            pid = int(Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[1])
+            pid = int(_stat(pid)[1])
         except (OSError, ValueError, IndexError):
             break
     return pids
@@ -108,7 +113,7 @@ def node_processes(domain_id: str) -> List[tuple]:
             cmd = (proc / 'cmdline').read_bytes().replace(b'\0', b' ').decode(errors='replace')
             if not any(k in cmd for k in ('rrr_redundancy.', 'rrr-mock-run', 'bench_')):
                 continue
-            if (proc / 'stat').read_text().rsplit(')', 1)[1].split()[0] == 'Z':
+            if _stat(proc.name)[0] == 'Z':
                 continue
             if want not in (proc / 'environ').read_bytes().split(b'\0'):
                 continue
@@ -135,8 +140,7 @@ def local_ros_environment(log_prefix: str, domain_id: Optional[int] = None):
 
 def cpu_seconds(pid: int) -> float:
     """Return user + system CPU seconds of a process (Linux /proc)."""
-    with open(f'/proc/{pid}/stat', encoding='utf-8') as fh:
-        fields = fh.read().rsplit(')', 1)[1].split()
+    fields = _stat(pid)
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
