@@ -84,8 +84,7 @@ def main(argv=None):
                                      TRAJECTORY_QOS, raw=True)
         start = mon.node.create_client(Trigger, '/trajectory_planner/start')
         hold = mon.node.create_client(SetBool, '/trajectory_planner/hold')
-        mon.spin_until(mon.suite_ready, 30.0,
-                       'the suite')
+        mon.spin_until(mon.suite_ready, 30.0, 'the suite')
         for _ in range(args.holds):
             mon.spin_until(lambda: mon.planner.split()[0] in ('idle', 'done'), 30.0, 'idle')
             assert mon.call(start, Trigger.Request()).success

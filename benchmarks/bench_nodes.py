@@ -95,8 +95,7 @@ def main(argv=None):
                                 stderr=subprocess.DEVNULL)
         mon = LeanMonitor('bench_nodes', group)
         start = mon.node.create_client(Trigger, '/trajectory_planner/start')
-        mon.spin_until(mon.suite_ready, 30.0,
-                       'the suite')
+        mon.spin_until(mon.suite_ready, 30.0, 'the suite')
         pids = dict(zip(group.names, (pr.pid for pr in group.procs)))
         pids['idle rclpy node'] = idle.pid
 

@@ -168,7 +168,7 @@ class PlanExecutor:
         self.want_resume = False                 # ask the planner to resume (after reset)
         self.recovering = False                  # the settling is a reset's, not a vertex's
         self.dropped_samples = 0                 # samples past before any was forwarded
-        self.forwarded_until_ns = None           # the last sample time forwarded
+        self.forwarded_until_ns = -1             # the last sample time forwarded (ns)
         self.dirty = False                       # delta changed: republish (republish())
         self.start_checked = False               # the first chunk checked (mid-run?)
         self.plan_request: Optional[PlanRequest] = None   # filed, not answered yet
@@ -670,14 +670,12 @@ class PlanExecutor:
         self.dirty = False
         keep = c.t_ns > now_ns
         if not own:
-            lost = ~keep if self.forwarded_until_ns is None else \
-                ~keep & (c.t_ns > self.forwarded_until_ns)
+            lost = ~keep & (c.t_ns > self.forwarded_until_ns)
             self.dropped_samples += int(np.count_nonzero(lost))
         if not keep.any():
             return None
         t, tau = c.t_ns[keep], c.tau[keep]
-        self.forwarded_until_ns = int(t[-1]) if self.forwarded_until_ns is None else \
-            max(self.forwarded_until_ns, int(t[-1]))
+        self.forwarded_until_ns = max(self.forwarded_until_ns, int(t[-1]))
         return TaskChunk(t, c.pose[keep], self.delta_of(t, tau))
 
     def republish(self, now_ns: int) -> Optional[TaskChunk]:

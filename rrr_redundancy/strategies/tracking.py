@@ -130,13 +130,12 @@ class ContinuousTracking(Strategy):
         # (runtime.sending); re-deciding every 1 ms made it change at almost every sample
         step = lat.dt
         n_t = len(lat.t)
-        r = target
-        rv = np.gradient(r, step)
+        rv = np.gradient(target, step)
         pos = np.empty(n_t)
         vel = np.empty(n_t)
         x, v = first, 0.0
         moves = {}
-        vertices = {int(k) for k in lat.k_vertex[1:-1]}
+        vertices = {int(k): i for i, k in enumerate(lat.k_vertex[1:-1], 1)}   # step -> vertex
         a_max, v_max = act.a_max, act.v_max
         s_lo, s_hi = act.stroke
         # delta comes to rest where it may be reconfigured (every interior vertex for
@@ -145,7 +144,7 @@ class ContinuousTracking(Strategy):
         stops.append(n_t - 1)
         for n in range(n_t):
             if self.reconfigure_at_vertices and n in vertices:
-                seg = problem.trajectory.segments[start_segment + list(lat.k_vertex).index(n)]
+                seg = problem.trajectory.segments[start_segment + vertices[n]]
                 want = segment_optimum(problem, seg.index, x, notes)
                 if want != x:
                     moves[n] = (x, want)
@@ -153,7 +152,7 @@ class ContinuousTracking(Strategy):
             pos[n], vel[n] = x, v
             if n == n_t - 1:
                 break
-            acc = _tracker_acceleration(x, v, r[n], rv[n], step, v_max, a_max, s_lo, s_hi)
+            acc = _tracker_acceleration(x, v, target[n], rv[n], step, v_max, a_max, s_lo, s_hi)
             remaining = next(m for m in stops if m > n) - n - 1      # steps after this one
             cap = a_max * step * remaining                           # |v| that can still stop
             v1 = min(max(v + acc * step, -cap), cap)
