@@ -51,13 +51,19 @@ class LeanMonitor:
         The planner's state and every node's diagnostics have come, and the manager's show
         the measured delta and a plan (it has the trajectory). Before that, a start makes
         the manager forward a chunk it received before it could (kinematics refuses it: it
-        ends too soon to be sent) and count the samples it dropped meanwhile.
+        ends too soon to be sent) and count the samples it dropped meanwhile. The manager's
+        and kinematics' trajectory publishers have their subscriber: discovery matches each
+        pair of processes on its own, and one pair can take seconds when an announcement is
+        lost, while what is published before it is lost.
         """
         m = self.diag.get('redundancy_manager', {})
+        k = self.diag.get('kinematics', {})
         return (self.planner is not None
-                and all(n in self.diag for n in ('kinematics', 'mock_driver'))
+                and 'mock_driver' in self.diag
                 and m.get('planned_switches', '') != ''
-                and m.get('delta_measured_m', 'nan') != 'nan')
+                and m.get('delta_measured_m', 'nan') != 'nan'
+                and m.get('task_subscribers', '0') != '0'
+                and k.get('actuator_subscribers', '0') != '0')
 
     def spin_once(self):
         """Handle what has arrived (waits up to 10 ms)."""

@@ -122,6 +122,46 @@ def _still_tl(timeline, since_ns):
     return 0.0 if len(v) < 2 else float(np.max(np.abs(v - v[0])))
 
 
+def test_no_run_starts_before_kinematics_subscribes(ros_context, tmp_path):
+    """
+    Kinematics starts late: no run starts before it subscribes to /task_trajectory.
+
+    The manager shows ``waiting_for_kinematics``, and a start waits at vertex 0 (no
+    reconfiguration, no grant) until kinematics is there; then the run completes.
+
+    Discovery matches each pair of processes on its own; a run started before the manager
+    and kinematics matched would send its first trajectories nowhere.
+    """
+    from rrr_redundancy.testing.processes import ProcessGroup
+    group = ProcessGroup(log_dir=str(tmp_path / 'logs'))
+    session = None
+    try:
+        group.start('mock_driver', _mock_params())
+        group.start('redundancy_manager', {'strategy': 'discrete', **MANAGER})
+        group.start('trajectory_planner', {'duration': DURATION})
+        session = make_session(ros_context, group, name='late_kinematics_monitor')
+        session.spin_until(lambda: session.mon.start_client.service_is_ready() and (
+            _manager(session).startswith('waiting_for_kinematics')), 30.0,
+            'the manager waiting for kinematics')
+        assert session.diagnostics('redundancy_manager').get('task_subscribers') in (None, '0')
+        ok, msg = session.start()
+        assert ok, msg
+        session.spin_until(lambda: session.mon.planner_state == 'waiting_at_vertex 0', 10.0,
+                           'the planner at vertex 0')
+        session.spin_for(2.0)            # > settle_timeout (1 s): a started run would fault
+        assert _manager(session).startswith('waiting_for_kinematics'), _manager(session)
+        assert session.mon.planner_state == 'waiting_at_vertex 0', group.tail(15)
+        group.start('kinematics', {})
+        session.spin_until(lambda: session.mon.planner_state == 'done', 30.0,
+                           'the run, once kinematics is there')
+        assert not _manager(session).startswith('fault'), _manager(session)
+        assert 'the start waits: nothing subscribes to /task_trajectory' in group.tail(200)
+    finally:
+        if session is not None:
+            close_session(session)
+        group.stop()
+
+
 def test_mock_driver_killed_mid_trajectory(suite):
     """Watchdogs hold, manager faults; after the driver is back nothing moves until reset."""
     session, group = suite

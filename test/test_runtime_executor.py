@@ -266,6 +266,24 @@ def test_a_reconfiguration_starts_a_lead_after_the_plan_came(setup):
     assert np.count_nonzero(moving) > 100 and np.all(np.diff(out.delta[moving]) > 0.0)
 
 
+def test_a_start_waits_for_kinematics(setup):
+    # nothing takes /task_trajectory: the start waits at vertex 0 (no plan, no move), the
+    # state says why, and the start goes on when kinematics comes
+    mech, act, traj = setup
+    ex = PlanExecutor(mech, act, 'discrete')
+    ex.set_trajectory(traj)
+    ex.on_measured(0.0, 0.0, 0)
+    ex.set_linked(False, 0)
+    assert ex.state.startswith('waiting_for_kinematics')
+    ex.on_planner_state('waiting_at_vertex 0', 0)
+    ex.on_planner_state('waiting_at_vertex 0', 1 * MS)     # a repeat logs nothing more
+    assert ex.phase == 'idle' and ex.move is None and ex.want_grant is None
+    assert ex.state.startswith('waiting_for_kinematics')
+    assert ex.log.count('the start waits: nothing subscribes to /task_trajectory') == 1
+    ex.set_linked(True, 5 * MS)
+    assert ex.phase == 'planning' and ex.state.startswith('planning 0')
+
+
 @pytest.mark.parametrize('first, second', [('continuous', 'discrete'),
                                            ('semi_continuous_optimal', 'continuous')])
 def test_back_to_back_runs_with_a_strategy_change_between_them(setup, first, second):

@@ -241,10 +241,14 @@ class Kinematics(ParamNode):
             level, message = DiagnosticStatus.ERROR[0], why
         elif self.last_refusal:
             level, message = DiagnosticStatus.WARN[0], f'last refusal: {self.last_refusal}'
+        elif self.traj_pub.get_subscription_count() == 0:
+            level, message = DiagnosticStatus.WARN[0], \
+                'nothing subscribes to /actuator_trajectory: no controller takes the commands'
         else:
             level, message = DiagnosticStatus.OK[0], 'ok'
         self.publish_status(level, message, {
             'trajectories_received': self.received, 'trajectories_published': self.published,
+            'actuator_subscribers': self.traj_pub.get_subscription_count(),
             'samples_published': self.samples_published, 'refused': self.refused,
             'last_refusal': self.last_refusal, 'stops': self.stops,
             'abs_det_a': float(abs(r.det_a[0])) if r else math.nan,

@@ -10,7 +10,8 @@ schedule changes), /redundancy_manager/state (transient_local) and /diagnostics;
 /trajectory_planner/pass_next_vertex (grant the next vertex not granted yet, in advance); a
 refused grant is not asked again at once, an unanswered continue is sent again (the planner
 refuses it unless waiting), an unanswered grant in advance is a fault (it is not
-idempotent). On a fault
+idempotent). A run does not start while nothing subscribes to /task_trajectory (state
+``waiting_for_kinematics``): what the manager sent would go nowhere. On a fault
 it holds the planner (/trajectory_planner/hold); ~/reset (Trigger) leaves the fault (see
 PlanExecutor.reset) and resumes the planner. The state is republished at 20 Hz (a heartbeat
 the planner watches). Parameter
@@ -51,6 +52,8 @@ from ..strategies import StrategyOptions
 
 #: a grant request unanswered after this long is sent again (s)
 GRANT_TIMEOUT = 0.5
+#: the node that takes /task_trajectory: no run starts without it
+KINEMATICS = 'kinematics'
 EE_NAMES = ('x', 'y', 'phi', 'motion_time')
 TASK_NAMES = ('x', 'y', 'phi', 'delta')
 
@@ -98,6 +101,7 @@ class RedundancyManager(ParamNode):
                                lead_ns=int(round(lead * 1e9)), clock=self.now_ns)
         self.task_pub = self.create_publisher(JointTrajectory, '/task_trajectory',
                                               TRAJECTORY_QOS)
+        self.ex.set_linked(False, self.now_ns())        # until kinematics is matched
         self.state_pub = self.create_publisher(String, '~/state', LATCHED_QOS)
         self.continue_client = self.create_client(Trigger, '/trajectory_planner/continue')
         self.pass_client = self.create_client(Trigger, '/trajectory_planner/pass_next_vertex')
@@ -261,8 +265,23 @@ class RedundancyManager(ParamNode):
         if self.last_timer_ns is not None and now - self.last_timer_ns < 100_000_000:
             self.ex.check_watchdogs(now)    # (after a long callback the queue drains first)
         self.last_timer_ns = now
+        if self.ex.phase in ('idle', 'done'):      # (a graph query: not during a run)
+            self.ex.set_linked(self.kinematics_subscribes(), now)
         self.after_event()
         self.state_pub.publish(String(data=self.ex.state))   # heartbeat for the planner
+
+    def kinematics_subscribes(self) -> bool:
+        """
+        Return whether the kinematics node of this namespace takes /task_trajectory.
+
+        By its name in the graph, and matched: a monitor or a recorder subscribed to the
+        topic is not kinematics.
+        """
+        if self.task_pub.get_subscription_count() == 0:
+            return False
+        ns = self.get_namespace()
+        return any(i.node_name == KINEMATICS and i.node_namespace == ns
+                   for i in self.get_subscriptions_info_by_topic('/task_trajectory'))
 
     def on_reset(self, request, response):
         """Leave a fault: the explicit restart (see PlanExecutor.reset)."""
@@ -375,7 +394,8 @@ class RedundancyManager(ParamNode):
             'switches_done': ex.switches_done,
             'reconfiguration_time_done_s': ex.reconfiguration_time_done,
             'dropped_samples': ex.dropped_samples, 'refused_trajectories': self.refused,
-            'trajectories_received': self.received, 'trajectories_published': self.published})
+            'trajectories_received': self.received, 'trajectories_published': self.published,
+            'task_subscribers': self.task_pub.get_subscription_count()})
 
 
 def main(args=None):

@@ -164,6 +164,7 @@ class PlanExecutor:
         self.measured: Optional[Tuple[float, float]] = None
         self.measured_ns: Optional[int] = None
         self.planner_state: Optional[str] = None
+        self.linked = True                       # something takes /task_trajectory (set_linked)
         self.want_hold = False                   # ask the planner to hold
         self.want_resume = False                 # ask the planner to resume (after reset)
         self.recovering = False                  # the settling is a reset's, not a vertex's
@@ -429,8 +430,26 @@ class PlanExecutor:
         if self.phase == 'fault' or self.trajectory is None or self.measured is None:
             return
         if word == 'waiting_at_vertex' and k == 0 and self.phase in ('idle', 'done'):
+            if not self.linked:               # what it sent would go nowhere: wait (set_linked)
+                why = 'the start waits: nothing subscribes to /task_trajectory'
+                if not self.log or self.log[-1] != why:
+                    self.log.append(why)
+                return
             self.passed = -1
             self._at_vertex(0, now_ns, now_ns)
+
+    def set_linked(self, linked: bool, now_ns: int):
+        """
+        Say whether anything subscribes to the task trajectories (kinematics).
+
+        A run does not start while nothing does: its reconfiguration and its first chunks
+        would go nowhere, and then the settling times out. A start that waited for the link
+        goes on when it comes. The link is not watched during a run: kinematics' own
+        watchdogs and the settle timeout cover a kinematics that disappears.
+        """
+        was, self.linked = self.linked, bool(linked)
+        if self.linked and not was and self.planner_state is not None:
+            self.on_planner_state(self.planner_state, now_ns)
 
     def _at_vertex(self, k: int, arrival_ns: int, now_ns: int, replan: bool = False):
         """Act on the arrival at vertex ``k`` at ``arrival_ns``: reconfigure or settle."""
@@ -781,6 +800,8 @@ class PlanExecutor:
             head = f'fault {self.fault}'
         elif self.trajectory is None:
             head = 'waiting_for_trajectory'
+        elif not self.linked and self.phase in ('idle', 'done'):
+            head = 'waiting_for_kinematics'
         else:
             head = self.phase
         tail = f' strategy={self.strategy}'
