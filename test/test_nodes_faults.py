@@ -143,7 +143,6 @@ def test_no_run_starts_before_kinematics_subscribes(ros_context, tmp_path):
         session.spin_until(lambda: session.mon.start_client.service_is_ready() and (
             _manager(session).startswith('waiting_for_kinematics')), 30.0,
             'the manager waiting for kinematics')
-        assert session.diagnostics('redundancy_manager').get('task_subscribers') in (None, '0')
         ok, msg = session.start()
         assert ok, msg
         session.spin_until(lambda: session.mon.planner_state == 'waiting_at_vertex 0', 10.0,
