@@ -10,6 +10,10 @@ soak), and reads everything else from /diagnostics. Prints a Markdown table of
 
 * CPU of each process over the whole loop (user + system time over wall time, % of one
   core; the manager's with its planning worker process) and their sum;
+* where it goes: the CPU of each node's five costliest callbacks (their rate, CPU per call
+  and share, from ``callback_cpu`` in the diagnostics: the executor thread's CPU time in
+  each subscription and timer), their sum, and the rest (the executor's and the
+  middleware's own threads);
 * resident memory growth of each process from the end of the first run to the end;
 * runs completed, faults, and what was lost: task or actuator trajectories refused
   (kinematics, mock), trajectories published by kinematics and not received by the mock,
@@ -57,6 +61,29 @@ def _tree_cpu(pid: int) -> float:
 
 def _diag(mon, node, key, default='nan'):
     return mon.diag.get(node, {}).get(key, default)
+
+
+def _callbacks(mon, node):
+    from rrr_redundancy.nodes.common import parse_callback_cpu
+    return parse_callback_cpu(_diag(mon, node, 'callback_cpu', ''))
+
+
+def _print_callbacks(cpu, calls0, calls, wall):
+    """Print where each process's CPU goes: its callbacks, and the rest."""
+    print('\n| process | callback: rate [Hz], CPU per call [ms], CPU [% of a core] | in '
+          'callbacks [%] | rest: executor and middleware threads [%] |')
+    print('|---|---|---:|---:|')
+    for n in NODES:
+        rows = []
+        for name, (k, ms) in calls[n].items():
+            k0, ms0 = calls0[n].get(name, (0, 0.0))
+            if k > k0:
+                rows.append((ms - ms0, name, (k - k0) / wall, (ms - ms0) / (k - k0)))
+        rows.sort(reverse=True)
+        total = sum(r[0] for r in rows) / wall / 10.0
+        text = '; '.join(f'{name} {hz:.0f}, {per:.2f}, {ms / wall / 10.0:.1f}'
+                         for ms, name, hz, per in rows[:5])
+        print(f'| {n} | {text} | {total:.1f} | {cpu[n] - total:.1f} |')
 
 
 def main(argv=None):
@@ -118,6 +145,7 @@ def main(argv=None):
         for strategy in args.strategies:                     # warm-up, not counted
             one_run(strategy)
         runs = 0
+        calls0 = {n: _callbacks(mon, n) for n in NODES}
         cpu0 = {n: _tree_cpu(pid) for n, pid in pids.items()}
         rss0 = {n: rss_mb(pid) for n, pid in pids.items()}
         t0 = time.monotonic()
@@ -127,6 +155,7 @@ def main(argv=None):
             i += 1
         wall = time.monotonic() - t0
         cpu = {n: 100.0 * (_tree_cpu(pid) - cpu0[n]) / wall for n, pid in pids.items()}
+        calls = {n: _callbacks(mon, n) for n in NODES}
         rss = {n: rss_mb(pid) - rss0[n] for n, pid in pids.items()}
         # quiet: without the planner nothing flows, so the counts of every hop compare
         group.kill('trajectory_planner')
@@ -161,7 +190,9 @@ def main(argv=None):
     print('|---|---:|---:|')
     for n in (*NODES, 'idle rclpy node'):
         print(f'| {n} | {cpu[n]:.1f} | {rss[n]:+.1f} |')
-    print(f'| **the four nodes** | **{sum(cpu[n] for n in NODES):.1f}** | |\n')
+    print(f'| **the four nodes** | **{sum(cpu[n] for n in NODES):.1f}** | |')
+    _print_callbacks(cpu, calls0, calls, wall)
+    print()
     lost = (int(d('redundancy_manager', 'trajectories_published')) -
             int(d('kinematics', 'trajectories_received')),
             int(d('kinematics', 'trajectories_published')) -      # stops included

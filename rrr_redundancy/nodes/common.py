@@ -6,7 +6,8 @@ import math
 import os
 import signal
 import sys
-from typing import Callable, Dict, List, Optional
+import time
+from typing import Callable, Dict, List, Optional, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -51,10 +52,65 @@ def finite_list(n: int):
     return check
 
 
+class CallbackMeter:
+    """
+    The CPU time of a node's callbacks, by callback: how a process's CPU divides.
+
+    Each subscription (by topic) and timer (by its callback's name) is wrapped to add the
+    executor thread's CPU time (``time.thread_time_ns``, about a microsecond per call)
+    spent in it. What the process uses beyond their sum is the executor's and the
+    middleware's own threads. Published in the diagnostics as ``callback_cpu``.
+    """
+
+    def __init__(self):
+        self.calls: Dict[str, List[int]] = {}      # name -> [calls, CPU ns]
+
+    def message(self, name: str, callback):
+        """Return ``callback(msg)`` metered under ``name``."""
+        entry, clock = self.calls.setdefault(name, [0, 0]), time.thread_time_ns
+
+        def metered(msg):
+            t0 = clock()
+            try:
+                return callback(msg)
+            finally:
+                entry[0] += 1
+                entry[1] += clock() - t0
+        return metered
+
+    def timer(self, name: str, callback):
+        """Return ``callback()`` metered under ``name`` (no argument: no TimerInfo)."""
+        entry, clock = self.calls.setdefault(name, [0, 0]), time.thread_time_ns
+
+        def metered():
+            t0 = clock()
+            try:
+                return callback()
+            finally:
+                entry[0] += 1
+                entry[1] += clock() - t0
+        return metered
+
+    def summary(self) -> str:
+        """Return ``name=calls/CPU ms`` for every callback, space-separated."""
+        return ' '.join(f'{k}={n}/{ns * 1e-6:.1f}' for k, (n, ns) in sorted(self.calls.items()))
+
+
+def parse_callback_cpu(text: str) -> Dict[str, Tuple[int, float]]:
+    """Return {name: (calls, CPU ms)} from a ``callback_cpu`` diagnostics value."""
+    out = {}
+    for item in text.split():
+        name, _, rest = item.rpartition('=')
+        calls, _, ms = rest.partition('/')
+        out[name] = (int(calls), float(ms))
+    return out
+
+
 class ParamNode(Node):
-    """A Node with a compact way to declare validated parameters."""
+    """A Node with a compact way to declare validated parameters, and metered callbacks."""
 
     def __init__(self, name: str, **kwargs):
+        self.meter = CallbackMeter()
         super().__init__(name, **kwargs)
         self._validators: Dict[str, Callable[[object], Optional[str]]] = {}
         self.ready = False   # set at the end of the subclass's __init__
@@ -100,10 +156,23 @@ class ParamNode(Node):
         """Apply validated parameter changes at run time; return a reason to refuse (override)."""
         return None
 
+    def create_subscription(self, msg_type, topic, callback, *args, **kwargs):
+        """Create a subscription whose callback is metered (:class:`CallbackMeter`)."""
+        return super().create_subscription(msg_type, topic,
+                                           self.meter.message(topic, callback),
+                                           *args, **kwargs)
+
+    def create_timer(self, timer_period_sec, callback, *args, **kwargs):
+        """Create a timer whose callback is metered (:class:`CallbackMeter`)."""
+        return super().create_timer(timer_period_sec,
+                                    self.meter.timer(callback.__name__, callback),
+                                    *args, **kwargs)
+
     def publish_status(self, level: int, message: str, values: Dict[str, object]):
-        """Publish one DiagnosticStatus named after the node on /diagnostics."""
+        """Publish one DiagnosticStatus named after the node on /diagnostics (+ callback_cpu)."""
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
+        values = dict(values, callback_cpu=self.meter.summary())
         arr.status = [status(f'{self.get_name()}', level, message, values)]
         self.diagnostics_pub.publish(arr)
 
