@@ -690,7 +690,13 @@ class PlanExecutor:
         keep = c.t_ns > now_ns
         if not own:
             lost = ~keep & (c.t_ns > self.forwarded_until_ns)
-            self.dropped_samples += int(np.count_nonzero(lost))
+            n = int(np.count_nonzero(lost))
+            if n:
+                self.dropped_samples += n
+                self.log.append(f'{n} samples past before they were forwarded: a chunk '
+                                f'{(now_ns - int(c.t_ns[0])) * 1e-6:.1f} ms after its first '
+                                f'sample, {(int(c.t_ns[0]) - self.forwarded_until_ns) * 1e-6:.1f}'
+                                f' ms after the last one forwarded ({self.state})')
         if not keep.any():
             return None
         t, tau = c.t_ns[keep], c.tau[keep]
