@@ -150,7 +150,15 @@ class Kinematics(ParamNode):
         self.stop(now, why)
 
     def send(self, now: int, force: bool = False):
-        """Send the checked trajectory to the controller when it is due (runtime.sending)."""
+        """
+        Send the checked trajectory to the controller when it is due (runtime.sending).
+
+        Nothing is sent while nothing subscribes to /actuator_trajectory (the controller is
+        not there, or not matched yet): what is due then is sent when it comes.
+        """
+        if self.traj_pub.get_subscription_count() == 0:
+            self.sender.forget()
+            return
         out = self.sender.due(self.gate.published, now, force)
         if out is None:
             retry = self.sender.retry_ns

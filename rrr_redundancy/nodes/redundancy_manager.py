@@ -10,8 +10,9 @@ schedule changes), /redundancy_manager/state (transient_local) and /diagnostics;
 /trajectory_planner/pass_next_vertex (grant the next vertex not granted yet, in advance); a
 refused grant is not asked again at once, an unanswered continue is sent again (the planner
 refuses it unless waiting), an unanswered grant in advance is a fault (it is not
-idempotent). A run does not start while nothing subscribes to /task_trajectory (state
-``waiting_for_kinematics``): what the manager sent would go nowhere. On a fault
+idempotent). While no kinematics node subscribes to /task_trajectory (state
+``waiting_for_kinematics``) nothing is forwarded and a run does not start: what the manager
+sent would go nowhere. On a fault
 it holds the planner (/trajectory_planner/hold); ~/reset (Trigger) leaves the fault (see
 PlanExecutor.reset) and resumes the planner. The state is republished at 20 Hz (a heartbeat
 the planner watches). Parameter
@@ -239,8 +240,8 @@ class RedundancyManager(ParamNode):
         self.after_event()
 
     def publish_task(self, task):
-        """Publish a task trajectory (None: nothing)."""
-        if task is None or len(task.t_ns) == 0:
+        """Publish a task trajectory (None: nothing; nothing while kinematics is away)."""
+        if task is None or len(task.t_ns) == 0 or not self.ex.linked:
             return
         self.published += 1
         self.task_pub.publish(trajectory_bytes(TASK_NAMES, task.t_ns,
