@@ -97,7 +97,8 @@ def test_full_trajectory_per_strategy(suite, strategy):
     # nothing refused or rejected, the mock never beyond its limits (diagnostics at 1 Hz)
     session.spin_for(1.1)
     after = _counters(session)
-    assert after == before, (before, after)
+    assert after == before, (before, after, session.diagnostics('kinematics').get(
+        'last_refusal'), session.diagnostics('mock_driver').get('last_rejection'))
 
 
 def test_strategy_parameter_refusals(suite):

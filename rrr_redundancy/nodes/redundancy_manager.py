@@ -266,7 +266,7 @@ class RedundancyManager(ParamNode):
         if self.last_timer_ns is not None and now - self.last_timer_ns < 100_000_000:
             self.ex.check_watchdogs(now)    # (after a long callback the queue drains first)
         self.last_timer_ns = now
-        if self.ex.phase in ('idle', 'done'):      # (a graph query: not during a run)
+        if not self.ex.linked or self.ex.phase in ('idle', 'done'):   # (a graph query)
             self.ex.set_linked(self.kinematics_subscribes(), now)
         self.after_event()
         self.state_pub.publish(String(data=self.ex.state))   # heartbeat for the planner

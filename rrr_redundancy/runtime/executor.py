@@ -444,7 +444,8 @@ class PlanExecutor:
 
         A run does not start while nothing does: its reconfiguration and its first chunks
         would go nowhere, and then the settling times out. A start that waited for the link
-        goes on when it comes. The link is not watched during a run: kinematics' own
+        goes on when it comes. The node asks the graph between runs and while the link is
+        missing (after a restart, it may come during a fault); during a run kinematics' own
         watchdogs and the settle timeout cover a kinematics that disappears.
         """
         was, self.linked = self.linked, bool(linked)
