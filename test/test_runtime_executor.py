@@ -280,8 +280,13 @@ def test_a_start_waits_for_kinematics(setup):
     assert ex.phase == 'idle' and ex.move is None and ex.want_grant is None
     assert ex.state.startswith('waiting_for_kinematics')
     assert ex.log.count('the start waits: nothing subscribes to /task_trajectory') == 1
+    chunk = PlannerCore(traj).chunk(2 * MS)
+    assert ex.on_chunk(chunk, 2 * MS) is None               # nothing goes out meanwhile
     ex.set_linked(True, 5 * MS)
     assert ex.phase == 'planning' and ex.state.startswith('planning 0')
+    out = ex.on_chunk(chunk, 60 * MS)           # the first one forwarded, come late: its
+    assert out is not None and out.t_ns[0] == 61 * MS     # past head was owed to nobody
+    assert chunk.t_ns[0] < 60 * MS and ex.dropped_samples == 0
 
 
 @pytest.mark.parametrize('first, second', [('continuous', 'discrete'),

@@ -240,8 +240,8 @@ class RedundancyManager(ParamNode):
         self.after_event()
 
     def publish_task(self, task):
-        """Publish a task trajectory (None: nothing; nothing while kinematics is away)."""
-        if task is None or len(task.t_ns) == 0 or not self.ex.linked:
+        """Publish a task trajectory (None: nothing)."""
+        if task is None or len(task.t_ns) == 0:
             return
         self.published += 1
         self.task_pub.publish(trajectory_bytes(TASK_NAMES, task.t_ns,

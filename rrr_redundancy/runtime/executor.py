@@ -678,18 +678,19 @@ class PlanExecutor:
         """
         Return the samples of the planner's latest chunk after ``now_ns``, with their delta.
 
-        None if nothing is left. Forwarded (``own`` false), the samples already past that no
-        earlier chunk forwarded are counted in ``dropped_samples``: the chunks overlap (each
+        None if nothing is left, and while kinematics is away (:meth:`set_linked`).
+        Forwarded (``own`` false), the samples already past that no earlier chunk forwarded
+        (once one was) are counted in ``dropped_samples``: the chunks overlap (each
         covers the preview horizon), so the past head of a late chunk was forwarded before;
         republished after a change of the manager's own (``own``), they are the ones sent
         before.
         """
         c = self.future
-        if c is None or self.measured is None:
-            return None
+        if c is None or self.measured is None or not self.linked:
+            return None                   # (nothing goes out while kinematics is away)
         self.dirty = False
         keep = c.t_ns > now_ns
-        if not own:
+        if not own and self.forwarded_until_ns >= 0:     # (before the first: nothing owed)
             lost = ~keep & (c.t_ns > self.forwarded_until_ns)
             n = int(np.count_nonzero(lost))
             if n:
