@@ -216,7 +216,8 @@ class Kinematics(ParamNode):
         cur = self.sender.sent.at(now)
         if cur is not None and cur[0] != self.last_monitor:
             self.last_monitor = cur[0]
-            self.pub.publish(joint_state_bytes(JOINT_NAMES, cur[1], stamp_ns=cur[0]))
+            if self.pub.get_subscription_count():         # a stream for people and tests
+                self.pub.publish(joint_state_bytes(JOINT_NAMES, cur[1], stamp_ns=cur[0]))
 
     def refuse(self, reason):
         """Count and report a refusal: a log line and ERROR on /diagnostics (throttled)."""

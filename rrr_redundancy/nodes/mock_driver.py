@@ -216,7 +216,8 @@ class MockDriver(ParamNode):
                 return
         self.pose = tuple(float(v) for v in pose)
         self.q_pose = q.copy()
-        self.pose_pub.publish(pose_bytes(self.pose, stamp))
+        if self.pose_pub.get_subscription_count():      # a stream for people and tests
+            self.pose_pub.publish(pose_bytes(self.pose, stamp))
 
     def _take_over(self, tick_ns: int):
         _, traj = self.pending.popleft()
@@ -262,6 +263,8 @@ class MockDriver(ParamNode):
 
     def publish_markers(self):
         """Publish links, platform, rail and carriage, coloured by closeness to type 2."""
+        if not self.marker_pub.get_subscription_count():    # nobody looks: nothing built
+            return
         q = self.act.measured()
         g, m, p = mechanism_points(self.mech, q[:3], float(q[3]), self.pose)
         det = self.mech.det_a(self.pose, float(q[3]))

@@ -191,7 +191,8 @@ class TrajectoryPlanner(ParamNode):
         t, pose, _, _ = self.core.sample_at(now)
         if t != self.last_monitor:
             self.last_monitor = t
-            self.pose_pub.publish(pose_bytes(pose, t))
+            if self.pose_pub.get_subscription_count():    # a stream for people and tests
+                self.pose_pub.publish(pose_bytes(pose, t))
         self.publish_state()
 
     def command(self, result):
