@@ -28,8 +28,8 @@ class Pipeline:
     """Planner and executor in simulated time; the measured delta lags the commanded one."""
 
     def __init__(self, mech, act, traj, strategy, lag_ms=20, measured=None, ramp_time=0.2,
-                 plan_ticks=3, **kw):
-        self.core = PlannerCore(traj, ramp_time=ramp_time)
+                 plan_ticks=3, horizon_ns=200 * MS, **kw):
+        self.core = PlannerCore(traj, ramp_time=ramp_time, horizon_ns=horizon_ns)
         self.ex = PlanExecutor(mech, act, strategy, **kw)
         self.act = act
         self.infeasible = []               # (now, first sample) of chunks delta cannot follow
@@ -264,6 +264,20 @@ def test_a_reconfiguration_starts_a_lead_after_the_plan_came(setup):
     assert np.all(out.delta[before] == ex.move.profile.start)
     moving = ~before & (out.t_ns < ex.move.end_ns)
     assert np.count_nonzero(moving) > 100 and np.all(np.diff(out.delta[moving]) > 0.0)
+
+
+@pytest.mark.parametrize('strategy', ['continuous', 'semi_continuous', 'discrete'])
+def test_a_preview_past_the_next_vertex_forwards_only_what_delta_can_follow(setup, strategy):
+    # a 300 ms preview over segments of 0.2 to 0.23 s: the chunk the planner publishes at a
+    # grant reaches past the next vertex, not granted yet (a wait there, which a delta in
+    # motion cannot make: it is not forwarded until the vertex is granted in advance), and
+    # past the end of the run (delta there: the last segment's plan, not the rest before)
+    mech, act, traj = setup
+    p = Pipeline(mech, act, traj, strategy, horizon_ns=300 * MS)
+    assert p.run()
+    assert p.infeasible == []
+    t, v = p.task.t_ns, p.task.values
+    assert act.within_limits((t - t[0]) * 1e-9, v[:, 3], tol=1e-6)
 
 
 def test_a_start_waits_for_kinematics(setup):

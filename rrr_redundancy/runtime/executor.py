@@ -660,9 +660,10 @@ class PlanExecutor:
             m = seg == k
             delta[m] = sp.delta_at(local[m])[0]
         delta[seg < 0] = self.delta_cmd
-        if self.phase != 'moving':
+        if self.phase == 'fault' or (self.phase != 'moving' and self.vertex == 0):
             # the end (done) of the run before: where it left delta, whatever plan came since
-            # (a strategy changed after it, answered while the next start is on its way)
+            # (a strategy changed after it, answered while the next start is on its way);
+            # at a later vertex the end ahead is this run's, the plan's
             delta[tau >= tv[n] - VERTEX_EPS] = self.delta_cmd
         if self.phase in ('planning', 'reconfiguring', 'settling') and not self.recovering:
             # at the vertex being worked on: the commanded delta (the measured one after a
@@ -701,9 +702,35 @@ class PlanExecutor:
                                 f' ms after the last one forwarded ({self.state})')
         if not keep.any():
             return None
-        t, tau = c.t_ns[keep], c.tau[keep]
+        t, tau, pose = c.t_ns[keep], c.tau[keep], c.pose[keep]
+        n = self._followable(tau)
+        if n == 0:
+            return None
+        t, tau, pose = t[:n], tau[:n], pose[:n]
         self.forwarded_until_ns = max(self.forwarded_until_ns, int(t[-1]))
-        return TaskChunk(t, c.pose[keep], self.delta_of(t, tau))
+        return TaskChunk(t, pose, self.delta_of(t, tau))
+
+    def _followable(self, tau: np.ndarray) -> int:
+        """
+        Return how many of these samples (motion times ``tau``) delta can follow.
+
+        All, but a wait at a vertex not granted yet that delta runs through (its segment
+        before ends in motion: the vertex is granted in advance, ``_pregrant``): delta
+        cannot stop there, so the samples from the arrival on wait for the planner's next
+        chunk, which passes the vertex. A chunk that the planner publishes at the grant of
+        the vertex before shows that wait when its preview reaches past the next vertex.
+        """
+        if self.trajectory is None or self.phase in ('idle', 'done', 'fault'):
+            return len(tau)
+        tv = self.trajectory.vertex_times
+        for v in range(max(self.passed + 1, 1), len(self.trajectory.segments)):
+            sp = self.segplans.get(v - 1)
+            if sp is None or abs(float(sp.knot_velocity[-1])) <= 1e-9:
+                continue                        # delta stops there: the wait is followable
+            at = np.flatnonzero(np.abs(tau - tv[v]) <= VERTEX_EPS)
+            if len(at):
+                return int(at[0])
+        return len(tau)
 
     def republish(self, now_ns: int) -> Optional[TaskChunk]:
         """Return the replacement to publish after a change of delta's schedule, if any."""
