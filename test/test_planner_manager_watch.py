@@ -55,6 +55,20 @@ def test_a_late_manager_that_comes_back_before_seeing_the_start_is_waited_for(pl
     assert not _held(planner)                      # it executes the run: resumed
 
 
+def test_a_start_while_the_manager_is_silent_is_held(planner):
+    # the manager falls silent after a run (nothing to hold then); a start during the same
+    # silence is held and says why: the episode began before the run
+    from std_srvs.srv import Trigger
+    _heartbeat(planner, 'done')
+    _silent(planner)
+    assert not _held(planner)
+    res = planner.on_start(Trigger.Request(), Trigger.Response())
+    assert res.success, res.message
+    _silent(planner)
+    assert _held(planner)
+    assert planner.manager_held and 'no /redundancy_manager/state' in planner.manager_hold
+
+
 def test_a_manager_back_in_a_fault_is_resumed_only_by_its_reset(planner):
     # a restarted manager shows idle, then faults (it started during a run); its recovery
     # (reset) reconfigures before it resumes the planner itself: the planner must not

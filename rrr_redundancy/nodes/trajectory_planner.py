@@ -254,8 +254,15 @@ class TrajectoryPlanner(ParamNode):
                             {'state': core.state_at(now)})
 
     def on_start(self, request, response):
-        """Start the loaded trajectory."""
+        """
+        Start the loaded trajectory.
+
+        A manager episode that began before the start, with nothing to hold then, is
+        judged again for the run: a start while the manager is silent or in a fault holds.
+        """
         response.success, response.message = self.command(self.core.start(self.now_ns()))
+        if response.success and not self.manager_held:
+            self.manager_hold = ''
         self.get_logger().info(f'start: {response.message}')
         return response
 
