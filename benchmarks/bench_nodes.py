@@ -1,7 +1,7 @@
 """
 Benchmark of the node suite on the trajectory plane: back-to-back runs with the mock.
 
-The four nodes run as their own processes with their defaults (1 ms samples, 200 ms
+The four nodes run as their own processes with their defaults (1 ms samples, 300 ms
 preview, chunks at 20 Hz and after every command, 100 Hz monitor streams, the mock at
 1 kHz in 10 ms batches), plus an idle rclpy node as the reference of what a process costs
 doing nothing. The benchmark process starts t_I again as soon as a run is done, cycling
