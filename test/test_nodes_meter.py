@@ -14,8 +14,8 @@ def _busy(seconds):
 def test_the_meter_adds_each_callbacks_cpu_time_and_reads_back():
     meter = CallbackMeter()
     got = []
-    on_msg = meter.message('/topic', lambda msg: (got.append(msg), _busy(0.01)))
-    on_tick = meter.timer('on_tick', lambda: _busy(0.002))
+    on_msg = meter.wrap('/topic', lambda msg: (got.append(msg), _busy(0.01)))
+    on_tick = meter.wrap('on_tick', lambda: _busy(0.002))
     for i in range(3):
         on_msg(i)
     on_tick()
@@ -31,7 +31,7 @@ def test_a_callback_that_raises_is_counted_and_the_error_goes_on():
 
     def fails():
         raise RuntimeError('boom')
-    metered = meter.timer('fails', fails)
+    metered = meter.wrap('fails', fails)
     try:
         metered()
     except RuntimeError as exc:

@@ -65,27 +65,19 @@ class CallbackMeter:
     def __init__(self):
         self.calls: Dict[str, List[int]] = {}      # name -> [calls, CPU ns]
 
-    def message(self, name: str, callback):
-        """Return ``callback(msg)`` metered under ``name``."""
+    def wrap(self, name: str, callback):
+        """
+        Return ``callback`` metered under ``name``, called with what it is given.
+
+        A timer's gets nothing, a subscription's the message: rclpy takes a callback that
+        binds one argument for a message-only subscription.
+        """
         entry, clock = self.calls.setdefault(name, [0, 0]), time.thread_time_ns
 
-        def metered(msg):
+        def metered(*args):
             t0 = clock()
             try:
-                return callback(msg)
-            finally:
-                entry[0] += 1
-                entry[1] += clock() - t0
-        return metered
-
-    def timer(self, name: str, callback):
-        """Return ``callback()`` metered under ``name`` (no argument: no TimerInfo)."""
-        entry, clock = self.calls.setdefault(name, [0, 0]), time.thread_time_ns
-
-        def metered():
-            t0 = clock()
-            try:
-                return callback()
+                return callback(*args)
             finally:
                 entry[0] += 1
                 entry[1] += clock() - t0
@@ -159,13 +151,13 @@ class ParamNode(Node):
     def create_subscription(self, msg_type, topic, callback, *args, **kwargs):
         """Create a subscription whose callback is metered (:class:`CallbackMeter`)."""
         return super().create_subscription(msg_type, topic,
-                                           self.meter.message(topic, callback),
+                                           self.meter.wrap(topic, callback),
                                            *args, **kwargs)
 
     def create_timer(self, timer_period_sec, callback, *args, **kwargs):
         """Create a timer whose callback is metered (:class:`CallbackMeter`)."""
         return super().create_timer(timer_period_sec,
-                                    self.meter.timer(callback.__name__, callback),
+                                    self.meter.wrap(callback.__name__, callback),
                                     *args, **kwargs)
 
     def publish_status(self, level: int, message: str, values: Dict[str, object]):
