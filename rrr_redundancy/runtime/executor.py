@@ -720,17 +720,15 @@ class PlanExecutor:
         chunk, which passes the vertex. A chunk that the planner publishes at the grant of
         the vertex before shows that wait when its preview reaches past the next vertex.
         """
-        if self.trajectory is None or self.phase in ('idle', 'done', 'fault'):
+        v = max(self.passed + 1, 1)       # the planner cannot go past its first wait
+        if self.trajectory is None or self.phase in ('idle', 'done', 'fault') or \
+                v >= len(self.trajectory.segments):
             return len(tau)
-        tv = self.trajectory.vertex_times
-        for v in range(max(self.passed + 1, 1), len(self.trajectory.segments)):
-            sp = self.segplans.get(v - 1)
-            if sp is None or abs(float(sp.knot_velocity[-1])) <= 1e-9:
-                continue                        # delta stops there: the wait is followable
-            at = np.flatnonzero(np.abs(tau - tv[v]) <= VERTEX_EPS)
-            if len(at):
-                return int(at[0])
-        return len(tau)
+        sp = self.segplans.get(v - 1)
+        if sp is None or abs(float(sp.knot_velocity[-1])) <= 1e-9:
+            return len(tau)                   # delta stops there: the wait is followable
+        at = np.flatnonzero(np.abs(tau - self.trajectory.vertex_times[v]) <= VERTEX_EPS)
+        return int(at[0]) if len(at) else len(tau)
 
     def republish(self, now_ns: int) -> Optional[TaskChunk]:
         """Return the replacement to publish after a change of delta's schedule, if any."""
