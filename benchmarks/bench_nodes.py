@@ -1,8 +1,8 @@
 """
 Benchmark of the node suite on the trajectory plane: back-to-back runs with the mock.
 
-The four nodes run as their own processes with their defaults (1 ms samples, 300 ms
-preview, chunks at 20 Hz and after every command, 100 Hz monitor streams, the mock at
+The four nodes run as their own processes with their defaults (1 ms samples, 400 ms
+preview, chunks at 10 Hz and after every command, 100 Hz monitor streams, the mock at
 1 kHz in 10 ms batches), plus an idle rclpy node as the reference of what a process costs
 doing nothing. The benchmark process starts t_I again as soon as a run is done, cycling
 through ``--strategies``, for ``--seconds`` s (60 s by default; 600 s for the 10-minute
@@ -23,7 +23,8 @@ soak), and reads everything else from /diagnostics. Prints a Markdown table of
   time (arrival before the first point) p1 / p50 / min.
 
 Run: ``.venv/bin/python benchmarks/bench_nodes.py [--seconds 60] [--strategies discrete
-continuous]`` (LOCALHOST discovery and a random ROS_DOMAIN_ID unless set).
+continuous] [--set trajectory_planner.publish_rate_hz=20.0 ...]`` (LOCALHOST discovery and
+a random ROS_DOMAIN_ID unless set); ``--set`` gives one node a parameter, to compare.
 """
 
 import argparse
@@ -36,6 +37,7 @@ import time
 
 from rrr_redundancy.testing.processes import (cpu_seconds, local_ros_environment,
                                               ProcessGroup, rss_mb)
+import yaml
 
 NODES = ('trajectory_planner', 'redundancy_manager', 'kinematics', 'mock_driver')
 IDLE = ('import rclpy, rclpy.executors\nrclpy.init()\nn = rclpy.create_node("bench_idle")\n'
@@ -94,6 +96,9 @@ def main(argv=None):
     p.add_argument('--strategies', nargs='+',
                    default=['discrete', 'continuous', 'semi_continuous_optimal'])
     p.add_argument('--json', help='also write the figures to this JSON file')
+    p.add_argument('--set', action='append', default=[], metavar='NODE.NAME=VALUE',
+                   help='a parameter of one node (a YAML value), e.g. '
+                        'trajectory_planner.publish_rate_hz=10; repeatable')
     args = p.parse_args(argv)
     local_ros_environment('bench-nodes-log-')
 
@@ -111,6 +116,12 @@ def main(argv=None):
     params = {'mock_driver': {'initial_pose': [float(v0[0]), float(v0[1]), 0.0]},
               'kinematics': {}, 'redundancy_manager': {'strategy': args.strategies[0]},
               'trajectory_planner': {'duration': args.duration}}
+    for item in args.set:
+        node, _, value = item.partition('=')
+        node, _, name = node.partition('.')
+        if node not in params or not name or not value:
+            p.error(f'--set {item!r}: expected NODE.NAME=VALUE with NODE one of {NODES}')
+        params[node][name] = yaml.safe_load(value)
     rclpy.init()
     mon = idle = None
     runs = faults = 0
