@@ -113,6 +113,29 @@ def test_hold_ramps_smoothly_to_rest_and_resumes_from_the_held_time(traj):
     assert np.max(np.diff(tau2)) <= 1e-3 + 1e-12
 
 
+def test_the_next_state_change_is_where_the_state_string_changes(traj):
+    # against state_at sample by sample: start, grants, a hold with its ramp, the end
+    core = PlannerCore(traj, lead_ns=30 * MS, ramp_time=0.05, horizon_ns=300 * MS)
+    commands = {0: lambda t: core.start(t),
+                150: lambda t: core.hold(True, t), 400: lambda t: core.hold(False, t)}
+    checked = changes = 0
+    for ms in range(0, 3000):
+        now = ms * MS
+        if ms in commands:
+            assert commands[ms](now)[0]
+        if core.state_at(now).startswith('waiting'):
+            core.continue_(now)
+        nxt = core.next_state_change(now)
+        end = int(core.fut.t_ns[-1])
+        want = next((t for t in range(now + MS, end + 1, MS)
+                     if core.state_at(t) != core.state_at(now)), None)
+        assert nxt == want, (ms, core.state_at(now), nxt, want)
+        checked += 1
+        changes += want is not None
+    assert core.state_at(3000 * MS) == 'done' and core.next_state_change(3000 * MS) is None
+    assert checked == 3000 and changes > 100
+
+
 def test_two_commands_in_one_sample_keep_their_order(traj):
     core = PlannerCore(traj, lead_ns=30 * MS)
     core.start(0)

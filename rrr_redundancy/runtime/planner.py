@@ -295,6 +295,33 @@ class PlannerCore:
         self._covered(now_ns)
         return self._state(self.fut, self._index(now_ns))
 
+    def next_state_change(self, now_ns: int) -> Optional[int]:
+        """
+        Return the time (ns) of the first committed sample whose state differs from now's.
+
+        None when the state stays the same to the end of the committed future. The state
+        strings of :meth:`state_at` are compared through what makes them: the phase, the
+        vertex waited at, the segment, the hold, and whether a hold is at rest. Vectorized
+        over the committed samples, so that a node can sleep until the next change instead
+        of asking at every sample.
+        """
+        self._covered(now_ns)
+        s = self.fut.take(slice(self._index(now_ns), None))
+        phase = s.phase.astype(np.int64)
+        moving = phase == _RUNNING
+        seg = np.searchsorted(self.vertex_times, s.tau + VERTEX_EPS, side='right') - 1
+        seg = np.clip(seg, 0, self.n - 1)
+        key = np.column_stack([
+            phase,
+            np.where(phase == _WAITING, s.granted, -1),
+            np.where(moving, seg, -1),
+            moving & s.held,
+            moving & s.held & (smoothstep(s.u) == 0.0)])
+        diff = np.any(key[1:] != key[0], axis=1)
+        if not diff.any():
+            return None
+        return int(s.t_ns[1 + int(np.argmax(diff))])
+
     def phase_at(self, now_ns: int) -> str:
         """Return the phase (idle, waiting_at_vertex, running, done) at ``now_ns``."""
         self._covered(now_ns)
