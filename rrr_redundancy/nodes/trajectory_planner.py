@@ -88,6 +88,7 @@ class TrajectoryPlanner(ParamNode):
         self.create_service(Trigger, '~/pass_next_vertex', self.on_pass_next)
         self.core = None
         self.timer = None
+        self.monitor_ns = 0
         self.last_state = None
         self.last_monitor = None
         self.next_publish = 0
@@ -135,9 +136,10 @@ class TrajectoryPlanner(ParamNode):
         self.publish_state(force=True)
 
     def start_timer(self, rate_hz):
-        """(Re)create the monitor timer (it also publishes /ee_trajectory when due)."""
+        """(Re)create the tick timer; :meth:`schedule` sets when it fires next."""
         if self.timer is not None:
             self.destroy_timer(self.timer)
+        self.monitor_ns = int(round(1e9 / rate_hz))
         self.timer = self.create_timer(1.0 / rate_hz, self.on_tick)
 
     def apply_parameters(self, params):
@@ -184,22 +186,46 @@ class TrajectoryPlanner(ParamNode):
         self.next_publish = now + int(period)
 
     def on_tick(self):
-        """Publish the pose in effect, the state, and /ee_trajectory when due."""
+        """Publish /ee_trajectory when due, the state when it changed, and the pose watched."""
         now = self.now_ns()
         if now >= self.next_publish:
             self.publish_trajectory(now)
-        t, pose, _, _ = self.core.sample_at(now)
-        if t != self.last_monitor:
-            self.last_monitor = t
-            if self.pose_pub.get_subscription_count():    # a stream for people and tests
+        if self.pose_pub.get_subscription_count():        # a stream for people and tests
+            t, pose, _, _ = self.core.sample_at(now)
+            if t != self.last_monitor:
+                self.last_monitor = t
                 self.pose_pub.publish(pose_bytes(pose, t))
         self.publish_state()
+        self.schedule(now)
+
+    def schedule(self, now: int):
+        """
+        Set the tick to the next thing due: a publication, a change of state, a pose.
+
+        The pose in effect goes out at ``monitor_rate_hz`` only while /ee_pose_setpoint has
+        a subscriber (checked at every tick, so within a publication period of one
+        coming); otherwise the node sleeps until the next change of its state in the
+        committed future, or the next publication. A timer at 100 Hz that does nothing
+        costs a process about 2 % of a core here (benchmarks/bench_rclpy.py).
+        """
+        wake = self.next_publish
+        change = self.core.next_state_change(now)
+        if change is not None:
+            wake = min(wake, change)
+        if self.pose_pub.get_subscription_count():
+            wake = min(wake, now + self.monitor_ns)
+        period = max(int(wake - now), 1_000_000)
+        if period != self.timer.timer_period_ns:
+            self.timer.timer_period_ns = period
+        self.timer.reset()
 
     def command(self, result):
         """Publish the replacement after an accepted command; return ``result``."""
         if result[0]:
-            self.publish_trajectory()
+            now = self.now_ns()
+            self.publish_trajectory(now)
             self.publish_state()
+            self.schedule(now)
         return result
 
     def on_manager_state(self, msg: String):
