@@ -33,8 +33,10 @@ from ..runtime.trajectory_gate import JOINT_NAMES, smooth_stop, TrajectoryGate
 from ..runtime.watchdog import Watchdog
 
 TASK_NAMES = ('x', 'y', 'phi', 'delta')
-#: period of the checks that send, stop a starved trajectory and trip the watchdog
-SAFETY_PERIOD_NS = 10_000_000
+#: period of the checks that send, stop a starved trajectory and trip the watchdog: twice
+#: within the default starvation_margin less the stop's lead_time (80 - 30 ms), so that a
+#: stop always starts before the trajectory in effect runs out
+SAFETY_PERIOD_NS = 25_000_000
 
 
 class Kinematics(ParamNode):
@@ -66,7 +68,9 @@ class Kinematics(ParamNode):
                                     'a refusal or a watchdog', 0.0, 10.0)
         self.margin_ns = int(self.param('starvation_margin', 0.08, 'stop when the trajectory '
                                         'in effect ends within this (s) while moving and no '
-                                        'successor came', 1e-3, 1.0) * 1e9)
+                                        'successor came; checked every 25 ms, so keep it '
+                                        'at least 25 ms longer than lead_time', 1e-3,
+                                        1.0) * 1e9)
         self.state_dog = Watchdog(self.param(
             'state_timeout', 1.0, 'stop (and refuse every trajectory) when /joint_states is '
             'silent this long (s)', 1e-3, 60.0))
@@ -75,8 +79,8 @@ class Kinematics(ParamNode):
         self.mech = Mechanism.from_yaml(path)
         self.gate = TrajectoryGate(self.mech, det_hard, list(zip(lo, hi)), v_max, a_max)
         self.sender = Sender(min_lead_ns, SAFETY_PERIOD_NS, a_max=self.gate.a_max)
-        self.monitor_ns = int(1e9 / rate)
-        self.next_monitor = 0
+        self.monitor_period = 1.0 / rate
+        self.monitor_timer = None         # only while /actuator_setpoints has a subscriber
         self.traj_pub = self.create_publisher(JointTrajectory, '/actuator_trajectory',
                                               TRAJECTORY_QOS)
         self.pub = self.create_publisher(JointState, '/actuator_setpoints', STREAM_QOS)
@@ -198,7 +202,13 @@ class Kinematics(ParamNode):
         self.send(self.now_ns())
 
     def on_timer(self):
-        """Publish the setpoint in effect; stop a trajectory about to run out in motion."""
+        """
+        Send what is due; stop a trajectory about to run out in motion; watch the stream.
+
+        Every ``SAFETY_PERIOD_NS``. The 100 Hz setpoint stream has a timer of its own that
+        exists only while something subscribes: a timer at 100 Hz that does nothing costs a
+        process about 2 % of a core here (benchmarks/bench_rclpy.py).
+        """
         now = self.now_ns()
         why = self.holding(now)
         if why:
@@ -210,14 +220,20 @@ class Kinematics(ParamNode):
             if len(qq) >= 2 and (qq[-1] != qq[-2]).any():
                 self.stop(now, f'the trajectory in effect ends in {(end - now) * 1e-9:.3f} s '
                                f'in motion and no successor came')
-        if now < self.next_monitor:
-            return
-        self.next_monitor = now + self.monitor_ns
+        watched = self.pub.get_subscription_count() > 0     # a stream for people and tests
+        if watched and self.monitor_timer is None:
+            self.monitor_timer = self.create_timer(self.monitor_period, self.on_monitor)
+        elif not watched and self.monitor_timer is not None:
+            self.destroy_timer(self.monitor_timer)
+            self.monitor_timer = None
+
+    def on_monitor(self):
+        """Publish the setpoint in effect (``monitor_rate_hz``, while watched)."""
+        now = self.now_ns()
         cur = self.sender.sent.at(now)
         if cur is not None and cur[0] != self.last_monitor:
             self.last_monitor = cur[0]
-            if self.pub.get_subscription_count():         # a stream for people and tests
-                self.pub.publish(joint_state_bytes(JOINT_NAMES, cur[1], stamp_ns=cur[0]))
+            self.pub.publish(joint_state_bytes(JOINT_NAMES, cur[1], stamp_ns=cur[0]))
 
     def refuse(self, reason):
         """Count and report a refusal: a log line and ERROR on /diagnostics (throttled)."""
