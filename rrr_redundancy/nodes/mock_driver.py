@@ -237,8 +237,9 @@ class MockDriver(ParamNode):
         pos = np.where(s.valid[:, None], s.positions, self.command)
         self.act.advance(self.dt, pos, np.where(s.valid[:, None], s.velocities, 0.0))
         self.command = pos[-1].copy()
-        self.command_vel = np.nan_to_num(s.velocities[-1])
-        self.command_acc = np.nan_to_num(s.accelerations[-1])
+        v, a = s.velocities[-1], s.accelerations[-1]     # NaN: not in the trajectory
+        self.command_vel = np.where(np.isfinite(v), v, 0.0)
+        self.command_acc = np.where(np.isfinite(a), a, 0.0)
         self.tick_ns = int(ticks[-1])
 
     def assembly_of(self, q):

@@ -87,7 +87,8 @@ class MockActuators:
         else:
             if desired_vel is None:
                 desired_vel = vel
-            dv_cmd = np.nan_to_num(np.asarray(desired_vel, dtype=float).reshape(-1, 4))
+            dv_cmd = np.asarray(desired_vel, dtype=float).reshape(-1, 4)
+            dv_cmd = np.where(np.isfinite(dv_cmd), dv_cmd, 0.0)
             out = np.empty((k, 4))
             for i in range(k):
                 out[i] = self._track(np.clip(desired[i], self.lower, self.upper), dv_cmd[i],
