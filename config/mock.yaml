@@ -9,8 +9,8 @@ trajectory_planner:
     duration: 1.5                  # s, reconfigurations excluded
     sample_period: 0.001           # s, between the samples of /ee_trajectory
     lead_time: 0.045               # s, a command changes the motion this long after it
-    preview_horizon: 0.3           # s, how far ahead the motion is committed and published
-    publish_rate_hz: 20.0          # /ee_trajectory without commands (and after every one)
+    preview_horizon: 0.6           # s, how far ahead the motion is committed and published
+    publish_rate_hz: 5.0           # /ee_trajectory without commands (and after every one)
     monitor_rate_hz: 100.0         # /ee_pose_setpoint
     vertex_handshake: true         # wait at each vertex until the manager grants it
     hold_ramp_time: 0.2            # s, hold/resume ramp of the motion clock

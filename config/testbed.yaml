@@ -8,7 +8,8 @@ trajectory_planner:
     phi: 0.0
     duration: 1.5
     lead_time: 0.045
-    preview_horizon: 0.3
+    preview_horizon: 0.6
+    publish_rate_hz: 5.0
     vertex_handshake: true
     hold_ramp_time: 0.2
     manager_timeout: 0.5           # s, hold when the manager's heartbeat stops

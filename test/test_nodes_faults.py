@@ -22,6 +22,7 @@ DURATION = 1.5
 V_MAX = [20.0, 20.0, 20.0, 3.0]
 MS = 1_000_000
 MANAGER = {'settle_timeout': 1.0}
+PREVIEW_NS = 600 * MS        # the planner's preview_horizon (its default)
 
 
 def _mock_params():
@@ -207,9 +208,10 @@ def test_planner_killed_kinematics_stops_on_its_path(suite):
                        3.0, 'the manager fault')
     session.spin_for(0.5)
     # the actuators come to rest on the path already sent (nothing extrapolated beyond it):
-    # at its end, or on a smooth stop when it would have ended in motion
+    # at its end, or on a smooth stop when it would have ended in motion; the last chunk
+    # reached at most the planner's preview horizon past the kill
     rec = session.mon.rec
-    assert rec.commands.end_ns() <= t_kill + 500 * MS
+    assert rec.commands.end_ns() <= t_kill + PREVIEW_NS + MS
     assert _still_tl(rec.commands, rec.commands.end_ns() - MS) <= 1e-12
     assert _still(rec.positions, rec.commands.end_ns() + 50 * MS) <= 1e-12
     assert _audit(session) == []

@@ -62,9 +62,9 @@ class TrajectoryPlanner(ParamNode):
                    1e-4, 0.1)
         self.param('lead_time', 0.045, 'a command changes the motion from this long after '
                    'now (s): its replacement must reach every node before', 1e-3, 1.0)
-        self.param('preview_horizon', 0.3, 'how far ahead (s) the motion is committed and '
+        self.param('preview_horizon', 0.6, 'how far ahead (s) the motion is committed and '
                    'published', 0.01, 10.0)
-        self.param('publish_rate_hz', 20.0, 'rate (Hz) of /ee_trajectory without commands',
+        self.param('publish_rate_hz', 5.0, 'rate (Hz) of /ee_trajectory without commands',
                    0.1, 200.0)
         self.param('monitor_rate_hz', 100.0, 'rate (Hz) of /ee_pose_setpoint', 1.0, 1000.0)
         self.param('vertex_handshake', True, 'wait at every vertex until granted through '
