@@ -162,3 +162,29 @@ def test_bad_start_up_configuration_stops_the_node_with_a_message(tmp_path, node
                           timeout=60)
     assert proc.returncode == 2, proc.stderr[-2000:]
     assert words in proc.stderr and 'Traceback' not in proc.stderr, proc.stderr[-2000:]
+
+
+PARAMS_FILES = {
+    'malformed': ('{node}:\n  ros__parameters:\n    x: [1, 2\n', 'not valid YAML'),
+    'unknown_node': ('{node}_typo:\n  ros__parameters:\n    x: 1\n', 'unknown node name'),
+    'missing': (None, 'No such file'),
+}
+
+
+@pytest.mark.parametrize('case', list(PARAMS_FILES))
+@pytest.mark.parametrize('node', ['trajectory_planner', 'redundancy_manager', 'kinematics',
+                                  'mock_driver', 'hardware_interface'])
+def test_a_bad_params_file_stops_every_node_with_one_line(tmp_path, node, case):
+    """A bad file: rcl would report it in several lines, or ignore an unknown node name."""
+    import os
+    text, words = PARAMS_FILES[case]
+    path = tmp_path / 'params.yaml'
+    if text is not None:
+        path.write_text(text.format(node=node), encoding='utf-8')
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    proc = subprocess.run([sys.executable, '-m', f'rrr_redundancy.nodes.{node}',
+                           '--ros-args', '--params-file', str(path)], env=env,
+                          capture_output=True, text=True, timeout=60)
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert len(lines) == 1 and words in lines[0] and str(path) in lines[0], proc.stderr

@@ -16,11 +16,13 @@ import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from .params_file import check_params_files
 from ..runtime.messages import status
 
 PACKAGE = 'rrr_redundancy'
@@ -227,12 +229,14 @@ def run(node_factory, args=None):
     """Run the nodes made by ``node_factory()`` (returns one node or a list) as a process."""
     try:
         events = executor_kind() == 'events'
-    except ValueError as exc:
-        print(f'{os.path.basename(sys.argv[0])}: {exc}', file=sys.stderr)
+        check_params_files(sys.argv if args is None else args)
+        # the EventsExecutor does not wake on rclpy's signal handling: spin_nodes has its own
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO if events
+                   else SignalHandlerOptions.ALL)
+    except (ValueError, _rclpy.RCLError) as exc:    # one line, not rcl's multi-line report
+        print(f'{os.path.basename(sys.argv[0])}: ' + ' '.join(str(exc).split()),
+              file=sys.stderr)
         return 2
-    # the EventsExecutor does not wake on rclpy's signal handling: spin_nodes has its own
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO if events
-               else SignalHandlerOptions.ALL)
     nodes = []
     try:
         made = node_factory()
