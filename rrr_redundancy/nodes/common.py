@@ -10,6 +10,7 @@ import time
 from typing import Callable, Dict, List, Optional, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
@@ -100,6 +101,38 @@ def parse_callback_cpu(text: str) -> Dict[str, Tuple[int, float]]:
     return out
 
 
+#: the directions in which a tighten-only parameter may move at run time
+TIGHTER = {'up': 'only rise', 'down': 'only fall'}
+
+
+def loosens(name: str, old, new, tighten: str) -> Optional[str]:
+    """
+    Return why changing safety limit ``name`` from ``old`` to ``new`` is refused, or None.
+
+    ``tighten`` is ``'up'`` for a lower bound (a larger value is safer: det_hard, a lower
+    joint limit, a starvation margin) and ``'down'`` for an upper bound (a smaller value is
+    safer: velocity and acceleration limits, an upper joint limit, a watchdog timeout).
+    Numbers or sequences of numbers, compared element by element; anything else (a wrong
+    type, another length) is left to the type and value checks.
+    """
+    try:
+        o = np.atleast_1d(np.asarray(old, dtype=float))
+        n = np.atleast_1d(np.asarray(new, dtype=float))
+    except (TypeError, ValueError):
+        return None
+    if o.shape != n.shape or o.ndim != 1:
+        return None
+    worse = n < o if tighten == 'up' else n > o
+    if not worse.any():
+        return None
+
+    def shown(v):
+        return f'{v[0]:g}' if np.ndim(new) == 0 else '[' + ', '.join(f'{x:g}' for x in v) + ']'
+    return (f'{name} {shown(o)} -> {shown(n)} loosens a safety limit: at run time it may '
+            f'{TIGHTER[tighten]}; a looser value needs a restart of the node with it in its '
+            f'params file')
+
+
 class ParamNode(Node):
     """A Node with a compact way to declare validated parameters, and metered callbacks."""
 
@@ -107,13 +140,24 @@ class ParamNode(Node):
         self.meter = CallbackMeter()
         super().__init__(name, **kwargs)
         self._validators: Dict[str, Callable[[object], Optional[str]]] = {}
+        self._tighten: Dict[str, str] = {}       # tighten-only safety limits: 'up', 'down'
         self.ready = False   # set at the end of the subclass's __init__
         self.add_on_set_parameters_callback(self._validate)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
 
     def param(self, name: str, default, description: str, lo=None, hi=None, step=0.0,
-              read_only: bool = False, validator=None):
-        """Declare a parameter with a descriptor (range for numbers) and return its value."""
+              read_only: bool = False, validator=None, tighten: Optional[str] = None):
+        """
+        Declare a parameter with a descriptor (range for numbers) and return its value.
+
+        ``tighten`` ('up' or 'down', see :func:`loosens`): a safety limit that a
+        set_parameters may only tighten; a change that loosens it is refused with the reason.
+        """
+        if tighten is not None:
+            if tighten not in TIGHTER:
+                raise ValueError(f'tighten must be one of {list(TIGHTER)}, got {tighten!r}')
+            self._tighten[name] = tighten
+            description += f' (a safety limit: at run time it may {TIGHTER[tighten]})'
         desc = ParameterDescriptor(description=description, read_only=read_only)
         if isinstance(default, bool):
             pass
@@ -134,6 +178,11 @@ class ParamNode(Node):
 
     def _validate(self, params: List[Parameter]) -> SetParametersResult:
         for p in params:
+            rule = self._tighten.get(p.name)
+            if rule is not None and self.ready:
+                why = loosens(p.name, self.get_parameter(p.name).value, p.value, rule)
+                if why:
+                    return SetParametersResult(successful=False, reason=why)
             check = self._validators.get(p.name)
             if check is not None:
                 why = check(p.value)

@@ -48,15 +48,17 @@ class Kinematics(ParamNode):
                           'config/mechanism.yaml)', read_only=True) or \
             config_file('mechanism.yaml')
         det_hard = self.param('det_hard', 2e-3, 'hard lower limit of |det A| (the '
-                              'strategies plan at >= 0.005)', 0.0, 1.0)
+                              'strategies plan at >= 0.005)', 0.0, 1.0, tighten='up')
         lo = self.param('theta_min', [-2 * math.pi] * 3, 'lower limits of theta_1..3 (rad)',
-                        validator=finite_list(3))
+                        validator=finite_list(3), tighten='up')
         hi = self.param('theta_max', [2 * math.pi] * 3, 'upper limits of theta_1..3 (rad)',
-                        validator=finite_list(3))
+                        validator=finite_list(3), tighten='down')
         v_max = self.param('v_max', [20.0, 20.0, 20.0, 3.0], 'velocity limits of theta_1..3 '
-                           '(rad/s) and delta (m/s)', validator=finite_list(4))
+                           '(rad/s) and delta (m/s)', validator=finite_list(4),
+                           tighten='down')
         a_max = self.param('a_max', [2000.0, 2000.0, 2000.0, 20.0], 'acceleration limits of '
-                           'theta_1..3 (rad/s^2) and delta (m/s^2)', validator=finite_list(4))
+                           'theta_1..3 (rad/s^2) and delta (m/s^2)', validator=finite_list(4),
+                           tighten='down')
         self.lead_ns = int(self.param('lead_time', 0.03, 'a stop replaces the future from '
                                       'this long after now (s)', 1e-3, 1.0,
                                       read_only=True) * 1e9)
@@ -70,10 +72,10 @@ class Kinematics(ParamNode):
                                         'in effect ends within this (s) while moving and no '
                                         'successor came; checked every 25 ms, so keep it '
                                         'at least 25 ms longer than lead_time', 1e-3,
-                                        1.0) * 1e9)
+                                        1.0, tighten='up') * 1e9)
         self.state_dog = Watchdog(self.param(
             'state_timeout', 1.0, 'stop (and refuse every trajectory) when /joint_states is '
-            'silent this long (s)', 1e-3, 60.0))
+            'silent this long (s)', 1e-3, 60.0, tighten='down'))
         rate = self.param('monitor_rate_hz', 100.0, '/actuator_setpoints rate (Hz)', 1.0,
                           1000.0, read_only=True)
         self.mech = Mechanism.from_yaml(path)

@@ -86,12 +86,13 @@ class RedundancyManager(ParamNode):
         count = self.param('settle_count', 3, '... on this many measurements in a row',
                            1, 1000)
         timeout = self.param('settle_timeout', 5.0, 'fault if not settled after this (s)',
-                             0.01, 600.0)
+                             0.01, 600.0, tighten='down')
         state_timeout = self.param('state_timeout', 0.5, 'fault (and hold the planner) when '
                                    '/joint_states is silent this long during a run (s)',
-                                   1e-3, 60.0)
+                                   1e-3, 60.0, tighten='down')
         planner_timeout = self.param('planner_timeout', 0.5, 'fault when /ee_trajectory is '
-                                     'silent this long during a run (s)', 1e-3, 60.0)
+                                     'silent this long during a run (s)', 1e-3, 60.0,
+                                     tighten='down')
         lead = self.param('lead_time', 0.045, "a change of delta's schedule starts this long "
                           'after now (s)', 1e-3, 1.0, read_only=True)
         self.mech = Mechanism.from_yaml(path)

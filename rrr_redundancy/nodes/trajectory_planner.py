@@ -75,7 +75,7 @@ class TrajectoryPlanner(ParamNode):
         self.manager_dog = Watchdog(self.param(
             'manager_timeout', 0.5, 'with vertex_handshake: hold when /redundancy_manager/'
             'state (a 20 Hz heartbeat) is silent this long or shows a fault (s)',
-            1e-3, 60.0))
+            1e-3, 60.0, tighten='down'))
         self.pose_pub = self.create_publisher(PoseStamped, '/ee_pose_setpoint', STREAM_QOS)
         self.traj_pub = self.create_publisher(JointTrajectory, '/ee_trajectory',
                                               TRAJECTORY_QOS)
