@@ -76,6 +76,19 @@ def _manager(session):
     return session.mon.manager_state or ''
 
 
+def _joint_states_gap(session, t_ns):
+    """Describe the longest gap of the /joint_states this process received after t_ns."""
+    stamps = np.array([int(p[0]) for p in session.mon.rec.positions], dtype=np.int64)
+    stamps = stamps[stamps >= t_ns - 100 * MS]
+    if len(stamps) < 2:
+        return f'/joint_states at this process after the kill: {len(stamps)} message(s)'
+    gaps = np.diff(stamps)
+    i = int(np.argmax(gaps))
+    return (f'/joint_states at this process: {len(stamps)} from 100 ms before the kill, '
+            f'longest gap {gaps[i] * 1e-6:.1f} ms from {(stamps[i] - t_ns) * 1e-6:.1f} ms '
+            f'after the kill')
+
+
 def _audit(session):
     """
     Audit the actuator samples in effect (finite, limits, steps, |det A| of their pose).
@@ -204,8 +217,14 @@ def test_planner_killed_kinematics_stops_on_its_path(suite):
     _start_and_wait_for(session, 'running 1')
     group.kill('trajectory_planner')
     t_kill = _now(session)
-    session.spin_until(lambda: _manager(session).startswith('fault no planner trajectory'),
-                       3.0, 'the manager fault')
+    try:
+        session.spin_until(lambda: _manager(session).startswith('fault no planner trajectory'),
+                           3.0, 'the manager fault')
+    except TimeoutError as exc:
+        # open (docs/reliability.md, known limits): now and then the manager takes no
+        # /joint_states for 0.5 s from the kill on; did the mock go on publishing?
+        raise AssertionError(f'{exc}\n{_joint_states_gap(session, t_kill)}\n'
+                             f'{group.tail()}') from None
     session.spin_for(0.5)
     # the actuators come to rest on the path already sent (nothing extrapolated beyond it):
     # at its end, or on a smooth stop when it would have ended in motion; the last chunk
