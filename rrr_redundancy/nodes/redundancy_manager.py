@@ -218,7 +218,11 @@ class RedundancyManager(ParamNode):
             self.get_logger().error(f'/planned_vertices refused: {exc}')
             return
         ok, text = self.ex.set_trajectory(traj)
-        (self.get_logger().info if ok else self.get_logger().warning)(text)
+        # one call site per severity: rclpy's logger refuses another severity at a call site
+        if ok:
+            self.get_logger().info(text)
+        else:
+            self.get_logger().warning(text)
         self.after_event()
 
     def on_ee_trajectory(self, msg: bytes):
@@ -288,8 +292,10 @@ class RedundancyManager(ParamNode):
     def on_reset(self, request, response):
         """Leave a fault: the explicit restart (see PlanExecutor.reset)."""
         response.success, response.message = self.ex.reset(self.now_ns())
-        (self.get_logger().info if response.success else self.get_logger().warning)(
-            f'reset: {response.message}')
+        if response.success:                 # (one call site per severity, as above)
+            self.get_logger().info(f'reset: {response.message}')
+        else:
+            self.get_logger().warning(f'reset: {response.message}')
         self.after_event()
         return response
 
