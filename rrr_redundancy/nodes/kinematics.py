@@ -70,8 +70,9 @@ class Kinematics(ParamNode):
                                     'a refusal or a watchdog', 0.0, 10.0)
         self.margin_ns = int(self.param('starvation_margin', 0.08, 'stop when the trajectory '
                                         'in effect ends within this (s) while moving and no '
-                                        'successor came; checked every 25 ms, so keep it '
-                                        'at least 25 ms longer than lead_time', 1e-3,
+                                        f'successor came; checked every '
+                                        f'{SAFETY_PERIOD_NS // 1_000_000} ms, so keep it at '
+                                        f'least that much longer than lead_time', 1e-3,
                                         1.0, tighten='up') * 1e9)
         self.state_dog = Watchdog(self.param(
             'state_timeout', 1.0, 'stop (and refuse every trajectory) when /joint_states is '

@@ -22,7 +22,7 @@ from typing import Iterable, List, Sequence
 
 import yaml
 
-#: the nodes of this package (the default node names)
+#: the nodes of this package (the default node names, and their modules' names)
 NODE_NAMES = ('trajectory_planner', 'redundancy_manager', 'kinematics', 'mock_driver',
               'hardware_interface')
 
@@ -80,10 +80,9 @@ def check_params_file(path: str, known: Iterable[str] = NODE_NAMES) -> None:
         if not isinstance(section, dict) or 'ros__parameters' not in section:
             raise ValueError(f'--params-file {path}: the section {name!r} has no '
                              f'ros__parameters')
-        base = str(name).strip('/').split('/')[-1]
         if '*' in str(name):
             continue                          # a wildcard: for any node it matches
-        if base not in known:
+        if str(name).strip('/').split('/')[-1] not in known:      # after any namespace
             raise ValueError(f'--params-file {path}: unknown node name {name!r} (the nodes '
                              f'are {", ".join(sorted(known))})')
 

@@ -20,15 +20,12 @@ import tempfile
 import time
 from typing import Dict, List, Optional
 
+from ..nodes.params_file import NODE_NAMES
+
 SHM = Path('/dev/shm')
 
-NODE_MODULES = {
-    'trajectory_planner': 'rrr_redundancy.nodes.trajectory_planner',
-    'redundancy_manager': 'rrr_redundancy.nodes.redundancy_manager',
-    'kinematics': 'rrr_redundancy.nodes.kinematics',
-    'mock_driver': 'rrr_redundancy.nodes.mock_driver',
-    'hardware_interface': 'rrr_redundancy.nodes.hardware_interface',
-}
+#: every node of the package, by name: its module (each runs with ``python -m``)
+NODE_MODULES = {name: f'rrr_redundancy.nodes.{name}' for name in NODE_NAMES}
 
 
 def fastdds_segments():
