@@ -345,6 +345,38 @@ def test_a_manager_started_during_a_run_faults_on_the_first_chunk(setup):
     assert np.all(out.delta == 0.0)
 
 
+@pytest.mark.parametrize('chunk_first', [True, False])
+def test_a_replayed_start_does_not_clear_the_fault_of_a_late_manager(setup, chunk_first):
+    # the replayed history can come after the first chunk: its start is not a new one
+    # while the chunks show the planner mid-run; a new start (state and chunk at motion
+    # time 0, in either order) clears the fault
+    mech, act, traj = setup
+    core = PlannerCore(traj)
+    core.start(0)
+    core.continue_(50 * MS)
+    ex = PlanExecutor(mech, act, 'discrete')
+    ex.set_trajectory(traj)
+    ex.on_measured(0.0, 0.0, 0)
+    ex.on_chunk(core.chunk(300 * MS), 300 * MS)
+    assert ex.phase == 'fault'
+    for state in ('idle', 'waiting_at_vertex 0', 'running 0', 'done', 'waiting_at_vertex 0'):
+        ex.on_planner_state(state, 310 * MS)
+        assert ex.phase == 'fault', state
+    ex.on_chunk(core.chunk(320 * MS), 320 * MS)
+    assert ex.phase == 'fault'
+    new = PlannerCore(traj)
+    new.start(400 * MS)
+    chunk = new.chunk(400 * MS)
+    t1 = int(chunk.t_ns[-1])                     # (the start takes effect a lead later)
+    assert new.state_at(t1) == 'waiting_at_vertex 0'
+    events = [lambda: ex.on_chunk(chunk, 400 * MS),
+              lambda: ex.on_planner_state(new.state_at(t1), 401 * MS)]
+    for event in (events if chunk_first else events[::-1]):
+        event()
+    assert ex.phase == 'planning' and ex.fault is None
+    assert any('fault cleared by a new start' in line for line in ex.log)
+
+
 def test_a_refused_grant_is_not_asked_again_at_once(setup):
     mech, act, traj = setup
     ex = PlanExecutor(mech, act, 'continuous')

@@ -172,6 +172,7 @@ class PlanExecutor:
         self.forwarded_until_ns = -1             # the last sample time forwarded (ns)
         self.dirty = False                       # delta changed: republish (republish())
         self.start_checked = False               # the first chunk checked (mid-run?)
+        self.start_in_fault = False              # a start shown while in fault, to clear it
         self.plan_request: Optional[PlanRequest] = None   # filed, not answered yet
         self._request_id = 0
         # verified answers by (strategy, start segment, delta): a plan depends on nothing
@@ -310,6 +311,7 @@ class PlanExecutor:
 
     def _fault(self, reason: str):
         self.phase = 'fault'
+        self.start_in_fault = False      # (a start seen during the fault clears it)
         self.fault = reason
         self.want_grant = None
         self.want_resume = self.recovering = False
@@ -409,6 +411,8 @@ class PlanExecutor:
         """React to the planner's state string (a start, the end, the run it finds)."""
         self.planner_state = state
         word, k = _vertex(state)
+        if self.phase == 'fault':
+            self.start_in_fault = word == 'waiting_at_vertex' and k == 0
         if self.phase == 'fault' and word in ('holding', 'held'):
             self.want_hold = False
         if word == 'idle':
@@ -423,8 +427,13 @@ class PlanExecutor:
                 self.phase = 'done'
             self._apply_pending('end of the run')
             return
-        if self.phase == 'fault' and word == 'waiting_at_vertex' and k == 0 and \
-                self.trajectory is not None:
+        if self.phase == 'fault' and self.start_in_fault and self.trajectory is not None:
+            if not self._chunk_at_start():
+                # a state of the topic's history, replayed to a late subscriber (the
+                # planner is elsewhere), or a start whose first chunk is still to come:
+                # judged again when the next chunk comes (on_chunk)
+                return
+            self.start_in_fault = False
             self.log.append(f'fault cleared by a new start: {self.fault}')
             self.phase, self.fault, self.plan, self.segplans = 'idle', None, None, {}
         if self.phase == 'fault' or self.trajectory is None or self.measured is None:
@@ -563,8 +572,20 @@ class PlanExecutor:
             # not this manager's run: no plan of its own applies; delta stays as measured
             self.segplans, self.plan = {}, None
             self.delta_cmd = self.target = float(self.measured[0])
+        elif self.phase == 'fault' and self.start_in_fault:
+            self.on_planner_state(self.planner_state, now_ns)   # a start that waited for it
         self._follow(chunk, now_ns)
         return self.task(now_ns)
+
+    def _chunk_at_start(self) -> bool:
+        """
+        Whether the planner's latest chunk begins at the start (motion time 0).
+
+        The chunks, never replayed, show where the planner is: a fault is cleared by a new
+        start only when the state and the chunk agree.
+        """
+        c = self.future
+        return c is not None and len(c.tau) > 0 and float(c.tau[0]) <= VERTEX_EPS
 
     def _end_delta(self):
         """Command delta where the last segment's plan leaves it (the run's end)."""
