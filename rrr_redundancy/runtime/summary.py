@@ -120,6 +120,7 @@ def analyze(rec: Recording, mech, actuator, vertex_times, settle_tol: float = 1e
         for k, tk in enumerate(tv[:-1]):
             k_of[np.abs(pv[:, 3] - tk) <= 1e-9] = k
         js = np.array(rec.joints) if rec.joints else np.zeros((0, 3))
+        js_ns = np.array([r[0] for r in rec.joints], dtype=np.int64)
         for k in range(len(tv) - 1):
             for a, b in _runs(k_of == k):
                 if b - a < 2:
@@ -135,7 +136,7 @@ def analyze(rec: Recording, mech, actuator, vertex_times, settle_tol: float = 1e
                                                           tol=limit_tol)
                 settled = None
                 if end is not None and len(js):
-                    before = js[js[:, 0] <= end]
+                    before = js[js_ns <= end]
                     if len(before):
                         settled = bool(abs(before[-1, 1] - d[-1]) <= settle_tol)
                 windows.append(Window(k, first, last, end, spread, float(d[0]), float(d[-1]),
@@ -149,8 +150,10 @@ def analyze(rec: Recording, mech, actuator, vertex_times, settle_tol: float = 1e
     matched = unmatched = 0
     if rec.measured and len(task_t):
         m = np.array(rec.measured)
-        i = np.searchsorted(task_t, m[:, 0].astype(np.int64))
-        ok = (i < len(task_t)) & (task_t[np.minimum(i, len(task_t) - 1)] == m[:, 0])
+        # the stamps as integers: ns since the epoch do not fit a float's 53 bits exactly
+        stamps = np.array([r[0] for r in rec.measured], dtype=np.int64)
+        i = np.searchsorted(task_t, stamps)
+        ok = (i < len(task_t)) & (task_t[np.minimum(i, len(task_t) - 1)] == stamps)
         matched, unmatched = int(ok.sum()), int((~ok).sum())
         if ok.any():
             ref = task[i[ok]]
