@@ -1,8 +1,9 @@
 """
 kinematics: inverse kinematics of every task trajectory, checked sample by sample.
 
-Subscribes /task_trajectory (trajectory_msgs/JointTrajectory ``x, y, phi, delta`` from the
-redundancy manager) and /joint_states (its watchdog); publishes /actuator_trajectory
+Subscribes /joint_states (its watchdog) and, from the first one on, /task_trajectory
+(trajectory_msgs/JointTrajectory ``x, y, phi, delta`` from the redundancy manager, which
+starts a run only once kinematics subscribes); publishes /actuator_trajectory
 (JointTrajectory ``theta_1..3, delta``: positions, velocities and accelerations on the same
 times) after the checks of :class:`rrr_redundancy.runtime.trajectory_gate.TrajectoryGate`,
 /actuator_setpoints (JointState, the setpoint in effect at ``monitor_rate_hz``, for people
@@ -87,8 +88,7 @@ class Kinematics(ParamNode):
         self.traj_pub = self.create_publisher(JointTrajectory, '/actuator_trajectory',
                                               TRAJECTORY_QOS)
         self.pub = self.create_publisher(JointState, '/actuator_setpoints', STREAM_QOS)
-        self.create_subscription(JointTrajectory, '/task_trajectory', self.on_task,
-                                 TRAJECTORY_QOS, raw=True)
+        self.task_sub = None              # from the first /joint_states on (on_joints)
         self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS,
                                  raw=True)      # only its arrival counts here
         self.last_error_ns = self.last_log_ns = self.last_refusal_ns = 0
@@ -193,11 +193,22 @@ class Kinematics(ParamNode):
         self.get_logger().error(f'smooth stop over {self.stop_ramp:g} s: {why}')
 
     def on_joints(self, msg: bytes):
-        """Feed the state watchdog (the driver is alive; back after silence: resend)."""
+        """
+        Feed the state watchdog (the driver is alive; back after silence: resend).
+
+        The first one subscribes /task_trajectory: the manager starts a run only once
+        kinematics subscribes, and kinematics refuses every trajectory until it has the
+        driver's state. Discovery matches each pair of processes on its own, now and then
+        seconds apart; a run started before this pair matched would time out settling.
+        """
         now = self.now_ns()
         if self.state_dog.expired(now) and self.state_dog.last is not None:
             self.sender.forget()          # the controller may have restarted: it has nothing
         self.state_dog.feed(now)
+        if self.task_sub is None:
+            self.task_sub = self.create_subscription(JointTrajectory, '/task_trajectory',
+                                                     self.on_task, TRAJECTORY_QOS, raw=True)
+            self.get_logger().info('/joint_states received: taking /task_trajectory')
 
     def on_retry(self):
         """Send what waited for an imminent change to pass (the sender's ``retry_ns``)."""
