@@ -24,8 +24,41 @@ def test_sigkilled_node_segments_are_removed(tmp_path):
     finally:
         group.stop()
     # new segments still in use belong to other live processes (e.g. a concurrent test run)
-    left = fastdds_segments() - before - _mapped_segments()
+    left = fastdds_segments() - before - _mapped_segments()[0]
     assert not left, left
+
+
+POOL = """
+import multiprocessing, sys, time
+if __name__ == '__main__':
+    # the locks a spawn-context pool creates before its worker starts (and opens them)
+    locks = [multiprocessing.get_context('spawn').Lock() for _ in range(3)]
+    print('ready', flush=True)
+    time.sleep(60)
+"""
+
+
+def test_the_semaphores_of_a_live_planning_pool_are_kept():
+    # glibc maps a named semaphore under a temporary name: a cleanup that looked for the
+    # name removed the live semaphores of a manager's pool before its worker had opened
+    # them, and the worker failed (BrokenProcessPool: the manager's plan refused)
+    import subprocess
+    import sys
+    from rrr_redundancy.testing.processes import node_shm_files, remove_unused_segments
+    before = node_shm_files()
+    proc = subprocess.Popen([sys.executable, '-c', POOL], stdout=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        assert proc.stdout.readline() == 'ready\n'
+        sems = {n for n in node_shm_files() - before if n.startswith('sem.mp-')}
+        assert sems
+        remove_unused_segments(before)
+        assert sems <= node_shm_files()
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)       # the pool's tracker with it: they stay
+        proc.wait(10.0)
+    remove_unused_segments(before)
+    assert not sems & node_shm_files()
 
 
 def test_node_processes_finds_only_this_domains_nodes():

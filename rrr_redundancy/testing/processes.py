@@ -52,8 +52,14 @@ def node_shm_files():
 
 
 def _mapped_segments():
-    """Return the names of /dev/shm files mapped or open by any live process."""
-    used = set()
+    """
+    Return (names, inodes) of the /dev/shm files mapped or open by any live process.
+
+    The inodes count too: glibc's sem_open maps a temporary file and then links it to the
+    semaphore's name, so a live named semaphore (the planning pool's ``sem.mp-*``) shows in
+    /proc/<pid>/maps only under its temporary name, as deleted, with the inode of its name.
+    """
+    used, inodes = set(), set()
     for proc in Path('/proc').iterdir():
         if not proc.name.isdigit():
             continue
@@ -62,6 +68,9 @@ def _mapped_segments():
                 for line in fh:
                     if '/dev/shm/' in line:
                         used.add(line.rsplit('/dev/shm/', 1)[1].split()[0].strip())
+                        fields = line.split()
+                        if len(fields) > 4 and fields[4].isdigit():
+                            inodes.add(int(fields[4]))
             for fd in (proc / 'fd').iterdir():
                 try:
                     target = os.readlink(fd)
@@ -71,7 +80,7 @@ def _mapped_segments():
                     used.add(target[len('/dev/shm/'):].split()[0])
         except OSError:
             continue
-    return used
+    return used, inodes
 
 
 def _stat(pid) -> List[str]:
@@ -172,10 +181,12 @@ def remove_unused_segments(before):
     new = node_shm_files() - set(before)
     if not new:
         return []
-    used = _mapped_segments()
+    used, inodes = _mapped_segments()
     removed = []
     for name in sorted(new - used):
         try:
+            if (SHM / name).stat().st_ino in inodes:
+                continue                         # a live semaphore (see _mapped_segments)
             (SHM / name).unlink()
             removed.append(name)
         except OSError:
