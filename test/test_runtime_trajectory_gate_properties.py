@@ -95,6 +95,20 @@ def test_a_chunk_after_a_long_gap_still_joins_and_keeps_the_turns():
     assert not jump.ok and 'join' in jump.reason
 
 
+def test_a_chunk_after_the_end_of_the_one_in_effect_joins_its_held_last_point():
+    # the controller holds the last point of a trajectory that ended: a chunk that starts
+    # 100 ms later, 27.5 mm of delta away, is a jump (an after-reset chunk from the measured
+    # delta of a lagging actuator was accepted as a 0.3 m/s move over the gap)
+    gate = TrajectoryGate(MECH, DET_HARD)
+    p0 = np.array([0.6, 0.35, 0.0])
+    t0 = 10 * 10 ** 9
+    assert gate.check(t0 + MS * np.arange(1, 11), np.tile(p0, (10, 1)), np.full(10, 0.0315)).ok
+    later = t0 + 110 * MS + MS * np.arange(1, 11)
+    jump = gate.check(later, np.tile(p0, (10, 1)), np.full(10, 0.0040))
+    assert not jump.ok and 'velocity' in jump.reason and 'at the join' in jump.reason
+    assert gate.check(later, np.tile(p0, (10, 1)), np.full(10, 0.0315)).ok
+
+
 def test_a_smooth_stop_keeps_delta_within_its_acceleration_limit():
     from rrr_redundancy.runtime.timeline import Timeline
     from rrr_redundancy.runtime.trajectory_gate import smooth_stop

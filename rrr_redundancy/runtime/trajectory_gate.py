@@ -142,6 +142,12 @@ class TrajectoryGate:
         # what is in effect before, however long ago: the join and the angles' turns
         before_t, before_q = self.published.window(-2 ** 62, int(t_ns[0]))
         before_t, before_q = before_t[-2:], before_q[-2:]
+        dt = int(t_ns[1] - t_ns[0]) if n > 1 else 1_000_000
+        if len(before_t) and before_t[-1] < t_ns[0] - dt:
+            # the trajectory in effect ended before this one starts: the controller holds
+            # its last point until then (a jump after a gap is a jump, not a slow move)
+            before_t = np.array([t_ns[0] - 2 * dt, t_ns[0] - dt], dtype=np.int64)
+            before_q = np.repeat(before_q[-1:], 2, axis=0)
         ref = before_q[-1, :3] if len(before_q) else theta[0]
         first = ref + np.remainder(theta[0] - ref + math.pi, 2.0 * math.pi) - math.pi
         theta = np.unwrap(np.vstack([first, theta[1:]]), axis=0)
