@@ -240,6 +240,28 @@ def test_a_fault_is_cleared_by_a_new_start(setup):
     assert any('fault cleared' in line for line in p.ex.log)
 
 
+def test_a_reset_plans_from_the_delta_commanded_not_the_lagging_measured_one(setup):
+    # delta stuck at 0 while the reconfiguration at vertex 0 commands its move: the settling
+    # times out; unstuck, the actuator is still on its way (4.2 mm) at the reset, which
+    # plans from the delta in effect: the forwarded delta goes on without a jump (one from
+    # the measured delta was refused by kinematics' gate at the join), and the run completes
+    mech, act, traj = setup
+    p = Pipeline(mech, act, traj, 'discrete', measured=0.0, settle_timeout=0.3)
+    assert not p.run(limit_s=1.0)
+    assert p.ex.phase == 'fault' and 'did not settle' in p.ex.fault
+    commanded = p.ex.commanded_delta(p.now)
+    assert commanded > 0.03
+    p.measured = 0.0042
+    p.step()
+    ok, msg = p.ex.reset(p.now)
+    assert ok, msg
+    assert p.ex.delta_cmd == commanded
+    p.measured = None                        # the actuator follows again
+    assert p.step(int(20e9 / TICK))
+    assert p.infeasible == []
+    assert act.within_limits(p.task.t_ns * 1e-9, p.task.values[:, 3], tol=1e-6)
+
+
 def test_a_reconfiguration_starts_a_lead_after_the_plan_came(setup):
     # the plan comes 40 ms after the start (the worker process): meanwhile delta waits at
     # rest, and the move starts a lead time after the plan came, so the trajectory that

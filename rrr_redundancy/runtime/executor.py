@@ -48,6 +48,7 @@ import numpy as np
 
 from .planner import grid_ceil, VERTEX_EPS
 from .planning import compute, PlanRequest, PlanResult, Prediction
+from .timeline import Timeline
 from ..actuator import RestToRestMove
 from ..strategies import get_strategy, Problem, StrategyOptions
 
@@ -170,6 +171,7 @@ class PlanExecutor:
         self.recovering = False                  # the settling is a reset's, not a vertex's
         self.dropped_samples = 0                 # samples past before any was forwarded
         self.forwarded_until_ns = -1             # the last sample time forwarded (ns)
+        self.sent = Timeline(1, keep_ns=2_000_000_000)   # the delta forwarded, in effect
         self.dirty = False                       # delta changed: republish (republish())
         self.start_checked = False               # the first chunk checked (mid-run?)
         self.start_in_fault = False              # a start shown while in fault, to clear it
@@ -350,9 +352,10 @@ class PlanExecutor:
 
         Refused unless the measured delta and the planner's trajectory are fresh and the
         planner is not moving. Planner idle or done: the manager is idle (the next start
-        plans). Waiting at vertex k: (re)plan from k with the measured delta and reconfigure
-        there. Held in segment k: plan from k, move delta (pose held) to the plan's value at
-        the held motion time if that move is safe, settle, then resume the planner.
+        plans). Waiting at vertex k: (re)plan from k with the delta commanded now (the one
+        forwarded; the settling then waits for the measured one) and reconfigure there.
+        Held in segment k: plan from k, move delta (pose held) to the plan's value at the
+        held motion time if that move is safe, settle, then resume the planner.
         """
         if self.phase != 'fault':
             return False, f'not in fault: the manager is {self.phase}'
@@ -365,7 +368,10 @@ class PlanExecutor:
         if word in ('running', 'holding'):
             return False, f'cannot reset: the planner is {self.planner_state} (hold it first)'
         old = self.fault
-        self.delta_cmd = self.target = float(self.measured[0])
+        # from the delta commanded now (what was forwarded), where the actuator goes: the
+        # measured one can lag (an actuator that was stuck, or still moving), and a plan from
+        # it would start with a jump of the command (refused by kinematics' gate)
+        self.delta_cmd = self.target = self.commanded_delta(now_ns)
         self.fault, self.plan, self.want_hold, self.move = None, None, False, None
         if word in ('idle', 'done', '') or self.trajectory is None:
             self.phase = 'idle' if word != 'done' else 'done'
@@ -389,6 +395,11 @@ class PlanExecutor:
                          'then the planner resumes'
         self._fault(old)
         return False, f'cannot reset with the planner {self.planner_state!r}'
+
+    def commanded_delta(self, now_ns: int) -> float:
+        """Return the delta forwarded for ``now_ns`` (m); the measured one before any."""
+        at = self.sent.at(now_ns)
+        return float(at[1][0]) if at is not None else float(self.measured[0])
 
     def _reset_held(self, k: int, tau: float, now_ns: int):
         """After the reset's plan: move delta (pose held) to the plan at the held pose."""
@@ -467,7 +478,7 @@ class PlanExecutor:
             self._apply_pending('the start')
         elif k - 1 in self.segplans and not replan:   # where segment k - 1 leaves delta
             self.delta_cmd = float(self.segplans[k - 1].delta_at(
-                self.trajectory.durations[k - 1])[0])    # (a reset keeps the measured one)
+                self.trajectory.durations[k - 1])[0])    # (a reset keeps the commanded one)
         changed = self._apply_pending(f'vertex {k}')
         stale = k == 0 and (self.plan is None or self.plan_delta0 != self.delta_cmd)
         self.vertex = self.segment = k
@@ -687,8 +698,8 @@ class PlanExecutor:
             # at a later vertex the end ahead is this run's, the plan's
             delta[tau >= tv[n] - VERTEX_EPS] = self.delta_cmd
         if self.phase in ('planning', 'reconfiguring', 'settling') and not self.recovering:
-            # at the vertex being worked on: the commanded delta (the measured one after a
-            # reset), then the move
+            # at the vertex being worked on: the commanded delta (after a reset the one in
+            # effect), then the move
             here = np.abs(tau - tv[self.vertex]) <= VERTEX_EPS
             delta[here] = self.delta_cmd
         if self.move is not None:
@@ -729,7 +740,9 @@ class PlanExecutor:
             return None
         t, tau, pose = t[:n], tau[:n], pose[:n]
         self.forwarded_until_ns = max(self.forwarded_until_ns, int(t[-1]))
-        return TaskChunk(t, pose, self.delta_of(t, tau))
+        delta = self.delta_of(t, tau)
+        self.sent.add(t, delta)
+        return TaskChunk(t, pose, delta)
 
     def _followable(self, tau: np.ndarray) -> int:
         """
