@@ -21,8 +21,10 @@ setup(
     packages=find_packages(exclude=['test', 'test.*', 'benchmarks', 'benchmarks.*']),
     data_files=data_files,
     install_requires=['numpy', 'scipy', 'PyYAML', 'setuptools'],
-    # DaskMap (rrr_redundancy.design.executors) runs the design search on a Dask cluster
-    extras_require={'dask': ['dask', 'distributed']},
+    # DaskMap (rrr_redundancy.design.executors) runs the design search on a Dask cluster;
+    # bag_recorder writes bags with rosbags, rrr-analyze reads them with mcap
+    extras_require={'dask': ['dask', 'distributed'],
+                    'bags': ['rosbags', 'mcap', 'mcap-ros2-support', 'matplotlib']},
     zip_safe=True,
     maintainer='rrr_redundancy maintainers',
     maintainer_email='maintainers@example.com',
@@ -38,12 +40,14 @@ setup(
             'rrr-study = rrr_redundancy.study.cli:main',
             'rrr-design = rrr_redundancy.design.cli:main',
             'rrr-mock-run = rrr_redundancy.testing.run_mock:main',
+            'rrr-analyze = rrr_redundancy.analysis.cli:main',
             'rrr_bringup = rrr_redundancy.nodes.bringup:main',
             'trajectory_planner = rrr_redundancy.nodes.trajectory_planner:main',
             'redundancy_manager = rrr_redundancy.nodes.redundancy_manager:main',
             'kinematics = rrr_redundancy.nodes.kinematics:main',
             'mock_driver = rrr_redundancy.nodes.mock_driver:main',
             'hardware_interface = rrr_redundancy.nodes.hardware_interface:main',
+            'bag_recorder = rrr_redundancy.nodes.bag_recorder:main',
         ],
     },
 )

@@ -47,6 +47,11 @@ deps=(
     matplotlib
     pytest
     hypothesis
+    # bags: bag_recorder writes with rosbags, rrr-analyze reads with mcap (pinned: the
+    # bags of CI and the bed are read by the same versions)
+    rosbags==0.11.9
+    mcap==1.6.0
+    mcap-ros2-support==0.6.0
     # the Dask executor of the design search (an extra of the package, needed by its tests)
     dask
     distributed

@@ -2,10 +2,11 @@
 The layers of the package and which may import which, read from the source (no import runs).
 
 core <- strategies <- study; core <- strategies <- design; core <- runtime <- nodes (the
-runtime and the nodes also run the strategies); the testing harness may use everything, and
-only the tests and the benchmarks use it. ROS is imported by the nodes and the harness only;
-the runtime uses ROS message types, never rclpy. See "Layout" in README.md and the package
-docstring.
+runtime and the nodes also run the strategies); recording (bags written) <- nodes; core,
+strategies, runtime, recording <- analysis (bags read and measured, offline); the testing
+harness may use everything, and only the tests and the benchmarks use it. ROS is imported
+by the nodes and the harness only; the runtime uses ROS message types, never rclpy. See
+"Layout" in README.md and the package docstring.
 """
 
 import ast
@@ -25,6 +26,8 @@ LAYER_OF = {
     'study': 'study',
     'design': 'design',
     'runtime': 'runtime',
+    'recording': 'recording',
+    'analysis': 'analysis',
     'nodes': 'nodes', 'launch_support': 'nodes',
     'testing': 'testing',
 }
@@ -35,8 +38,10 @@ ALLOWED = {
     'study': {'core', 'strategies'},
     'design': {'core', 'strategies'},
     'runtime': {'core', 'strategies'},
-    'nodes': {'core', 'strategies', 'runtime'},
-    'testing': {'core', 'strategies', 'runtime', 'nodes'},
+    'recording': set(),
+    'analysis': {'core', 'strategies', 'runtime', 'recording'},
+    'nodes': {'core', 'strategies', 'runtime', 'recording'},
+    'testing': {'core', 'strategies', 'runtime', 'recording', 'nodes'},
 }
 #: third-party packages each layer may import (the standard library is always allowed);
 #: ament_index_python (pure Python, no ROS client) finds the installed config files
@@ -51,6 +56,8 @@ THIRD_PARTY = {
     'study': NUMERIC | {'matplotlib'},
     'design': NUMERIC | {'matplotlib', 'dask', 'distributed'},
     'runtime': NUMERIC | ROS_MESSAGES,
+    'recording': {'rosbags'},
+    'analysis': NUMERIC | {'matplotlib', 'mcap', 'mcap_ros2', 'rosbags'},
     'nodes': NUMERIC | ROS_MESSAGES | ROS_CLIENT,
     'testing': NUMERIC | ROS_MESSAGES | ROS_CLIENT,
 }

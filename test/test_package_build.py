@@ -11,8 +11,9 @@ PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 TIMEOUT_S = 300
 
 # Console scripts (setup.py entry_points) that `ros2 run rrr_redundancy <name>` must find.
-EXECUTABLES = ('rrr-accuracy-report', 'rrr-mock-run', 'rrr_bringup', 'trajectory_planner',
-               'redundancy_manager', 'kinematics', 'mock_driver', 'hardware_interface')
+EXECUTABLES = ('rrr-accuracy-report', 'rrr-mock-run', 'rrr-analyze', 'rrr_bringup',
+               'trajectory_planner', 'redundancy_manager', 'kinematics', 'mock_driver',
+               'hardware_interface', 'bag_recorder')
 CONFIG_FILES = ('mechanism.yaml', 'trajectories.yaml', 'mock.yaml', 'testbed.yaml')
 LAUNCH_FILES = ('mock.launch.py', 'testbed.launch.py')
 
