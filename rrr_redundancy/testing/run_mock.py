@@ -10,12 +10,19 @@ first-order bound plus 10 %), 1 otherwise, 2 on bad options.
 
     rrr-mock-run [--trajectory t_I] [--phi-deg 0] [--strategy discrete] [--duration 1.5]
                  [--in-process] [--timeout 60] [--domain-id N] [--log-dir DIR]
+                 [--record BAG]
+
+``--record BAG`` records the run with the bag_recorder node (its own process, as
+``ros2 bag record`` would be) into the new rosbag2 bag BAG (MCAP), which ``rrr-analyze BAG``
+analyses.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
+import signal
 import sys
 import tempfile
 
@@ -53,6 +60,8 @@ def parse(argv=None):
     p.add_argument('--domain-id', type=int, default=None,
                    help='ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else a random one)')
     p.add_argument('--log-dir', default=None, help='keep the node logs here')
+    p.add_argument('--record', default=None, metavar='BAG',
+                   help='record the run into this new bag directory (rosbag2, MCAP)')
     return p.parse_args(argv)
 
 
@@ -72,6 +81,9 @@ def run_job(args, out=sys.stdout):
     """Run the job with parsed arguments; return (exit status, summary or None)."""
     try:
         traj = _prepare(args)
+        if args.record and os.path.exists(args.record):
+            raise ValueError(f'--record {args.record}: exists; a bag is written into a new '
+                             f'directory')
     except (ValueError, OSError) as exc:
         print(f'rrr-mock-run: {exc}', file=sys.stderr)
         return 2, None
@@ -84,7 +96,14 @@ def run_job(args, out=sys.stdout):
     rclpy.init()
     nodes = []
     executor = None
+    recorder = None
     try:
+        if args.in_process and args.record:
+            from ..nodes.bag_recorder import BagRecorder
+            from rclpy.parameter import Parameter
+            recorder = BagRecorder(parameter_overrides=[
+                Parameter('output', value=os.path.abspath(args.record))])
+            nodes.append(recorder)
         if args.in_process:
             from rclpy.executors import SingleThreadedExecutor
             from rclpy.parameter import Parameter
@@ -94,6 +113,8 @@ def run_job(args, out=sys.stdout):
                        'kinematics': kinematics.Kinematics,
                        'mock_driver': mock_driver.MockDriver}
             executor = SingleThreadedExecutor()
+            if recorder is not None:
+                executor.add_node(recorder)
             for name, cls in classes.items():
                 over = [Parameter(k, value=v) for k, v in params[name].items()]
                 node = cls(parameter_overrides=over, cli_args=[
@@ -101,6 +122,8 @@ def run_job(args, out=sys.stdout):
                 nodes.append(node)
                 executor.add_node(node)
         else:
+            if args.record:                    # first: it records the others from their start
+                group.start('bag_recorder', {'output': os.path.abspath(args.record)})
             for name in ('mock_driver', 'kinematics', 'redundancy_manager',
                          'trajectory_planner'):
                 group.start(name, params[name])
@@ -110,6 +133,8 @@ def run_job(args, out=sys.stdout):
             executor.add_node(mon)
         session = Session(mon, executor, check=None if args.in_process else group.check_alive)
         session.wait_ready(timeout=min(args.timeout, 30.0))
+        if args.record:
+            wait_recording(session, min(args.timeout, 30.0))
         session.spin_until(lambda: session.diagnostics('redundancy_manager').get(
             'strategy') == args.strategy and session.diagnostics(
             'redundancy_manager').get('planned_switches', '') != '', 10.0,
@@ -117,6 +142,12 @@ def run_job(args, out=sys.stdout):
         rec = session.run(timeout=args.timeout)
         session.spin_for(1.1)                 # the manager's diagnostics after the run
         prediction = session.diagnostics('redundancy_manager')
+        if recorder is not None:
+            recorder.writer.close()
+        elif args.record:
+            code = group.kill('bag_recorder', signal.SIGINT, timeout=10.0)   # closes the bag
+            if code != 0:
+                raise RuntimeError(f'bag_recorder exited with status {code}')
         from ..actuator import DeltaActuator
         from ..mechanism import Mechanism
         from ..runtime.summary import analyze, table
@@ -131,6 +162,8 @@ def run_job(args, out=sys.stdout):
               summary.max_ratio_xy <= MARGIN and summary.max_ratio_phi <= MARGIN and
               summary.matched > 0)
         print(f'\nchecks: {"passed" if ok else "FAILED"}', file=out)
+        if args.record:
+            print(f'recorded: {args.record} (analyse with: rrr-analyze {args.record})', file=out)
         return (0 if ok else 1), summary
     except (TimeoutError, RuntimeError) as exc:
         print(f'rrr-mock-run: {exc}', file=sys.stderr)
@@ -144,6 +177,18 @@ def run_job(args, out=sys.stdout):
             n.destroy_node()
         rclpy.try_shutdown()
         group.stop()
+
+
+def wait_recording(session, timeout: float):
+    """Wait until the recorder has every node's parameters and the data-plane topics."""
+    want = {'/ee_trajectory', '/task_trajectory', '/actuator_trajectory', '/joint_states',
+            '/planned_vertices', '/trajectory_planner/state', '/redundancy_manager/state'}
+
+    def ready():
+        d = session.diagnostics('bag_recorder')
+        return d.get('parameter_snapshots_pending', 'x') == '' and \
+            want <= set(d.get('topics_with_messages', '').split())
+    session.spin_until(ready, timeout, 'the bag recorder')
 
 
 def main(argv=None):
