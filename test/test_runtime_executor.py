@@ -347,9 +347,8 @@ def test_back_to_back_runs_with_a_strategy_change_between_them(setup, first, sec
     assert act.within_limits(p.task.t_ns * 1e-9, p.task.values[:, 3], tol=1e-6)
 
 
-def test_a_manager_started_during_a_run_faults_on_the_first_chunk(setup):
-    # the planner's latched state history is replayed to a late manager (idle, a start,
-    # ...): the first chunk, which is never replayed, shows the planner mid-run
+def _late_manager(setup):
+    """Return (the planner running segment 0, a manager that has seen no state yet)."""
     mech, act, traj = setup
     core = PlannerCore(traj)
     core.start(0)
@@ -357,6 +356,13 @@ def test_a_manager_started_during_a_run_faults_on_the_first_chunk(setup):
     ex = PlanExecutor(mech, act, 'discrete')
     ex.set_trajectory(traj)
     ex.on_measured(0.0, 0.0, 0)
+    return core, ex
+
+
+def test_a_manager_started_during_a_run_faults_on_the_first_chunk(setup):
+    # the planner's latched state history is replayed to a late manager (idle, a start,
+    # ...): the first chunk, which is never replayed, shows the planner mid-run
+    core, ex = _late_manager(setup)
     for state in ('idle', 'waiting_at_vertex 0', 'running 0'):
         ex.on_planner_state(state, 300 * MS)
     assert ex.phase != 'fault'
@@ -372,13 +378,8 @@ def test_a_replayed_start_does_not_clear_the_fault_of_a_late_manager(setup, chun
     # the replayed history can come after the first chunk: its start is not a new one
     # while the chunks show the planner mid-run; a new start (state and chunk at motion
     # time 0, in either order) clears the fault
-    mech, act, traj = setup
-    core = PlannerCore(traj)
-    core.start(0)
-    core.continue_(50 * MS)
-    ex = PlanExecutor(mech, act, 'discrete')
-    ex.set_trajectory(traj)
-    ex.on_measured(0.0, 0.0, 0)
+    traj = setup[2]
+    core, ex = _late_manager(setup)
     ex.on_chunk(core.chunk(300 * MS), 300 * MS)
     assert ex.phase == 'fault'
     for state in ('idle', 'waiting_at_vertex 0', 'running 0', 'done', 'waiting_at_vertex 0'):

@@ -26,14 +26,17 @@ from .common import ParamNode, run
 from .params_file import NODE_NAMES
 from ..recording import BagWriter, BY_NAME, TOPICS
 
-#: what the recorder asks of the publishers: reliable, deep enough for a 1 s stall
-LIVE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+
+def recording_qos(latched: bool) -> QoSProfile:
+    """Return what the recorder asks: reliable, 1000 deep (a second's stall), latched alike."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                       reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
-LATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
-#: the suite's nodes whose parameters are snapshotted by default (not the hardware's)
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                      else DurabilityPolicy.VOLATILE)
+
+
+#: the nodes whose parameters are snapshotted by default: the suite on the mock and this
+#: recorder (on the test bed, add hardware_interface to ``parameter_nodes``)
 SUITE = tuple(n for n in NODE_NAMES if n != 'hardware_interface')
 
 
@@ -75,7 +78,7 @@ class BagRecorder(ParamNode):
             self.writer.add_topic(name, msgtype, latched)
             self.counts[name] = 0
             self.create_subscription(cls, name, self._writer_of(name),
-                                     LATE_QOS if latched else LIVE_QOS, raw=True)
+                                     recording_qos(latched), raw=True)
         self.record_parameters = '/parameter_events' in self.counts
         self.pending = {n: None for n in nodes} if self.record_parameters else {}
         self.snapshots = 0
