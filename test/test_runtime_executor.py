@@ -8,7 +8,7 @@ import pytest
 from rrr_redundancy.actuator import DeltaActuator
 from rrr_redundancy.mechanism import Mechanism
 from rrr_redundancy.runtime.executor import check_strategy, compute, PlanExecutor, PlanResult
-from rrr_redundancy.runtime.planner import PlannerCore
+from rrr_redundancy.runtime.planner import Chunk, PlannerCore
 from rrr_redundancy.runtime.timeline import Timeline
 from rrr_redundancy.strategies import get_strategy, Problem
 from rrr_redundancy.trajectories import polygon
@@ -426,6 +426,36 @@ def test_the_end_keeps_delta_where_the_plan_leaves_it_when_the_segments_lag(setu
     ex.phase, ex.segment, ex.passed = 'moving', 0, 2
     ex.on_planner_state('done', 10 * MS)
     assert ex.phase == 'done' and ex.delta_cmd == end
+
+
+@pytest.mark.parametrize('segment', [0, 2])
+def test_the_next_start_before_the_done_state_keeps_delta_at_the_end(setup, segment):
+    # a manager stopped (SIGSTOP) at the end of a run takes, once it goes on, the next run's
+    # first chunk before the planner's 'done' (states and chunks come in any order): the
+    # chunk at motion time 0 ends the run; delta stays where the plan leaves it, it does not
+    # jump to the plan's value at the start (kinematics refused theta_1 at -219 rad/s)
+    mech, act, traj = setup
+    ex = PlanExecutor(mech, act, 'discrete')
+    ex.set_trajectory(traj)
+    ex.on_measured(0.0, 0.0, 0)
+    ex.plan_now(0)
+    end = float(ex.segplans[2].delta_at(traj.durations[2])[0])
+    assert abs(end - float(ex.segplans[0].delta_at(0.0)[0])) > 0.01
+    ex.phase, ex.segment, ex.passed = 'moving', segment, 2
+    ex.on_planner_state('running 2', 0)
+    total = float(traj.vertex_times[-1])           # the end in effect (the last chunk)
+    t = 50 * MS + MS * np.arange(600, dtype=np.int64)
+    ex.on_chunk(Chunk(t, np.tile([*traj.vertices[0], 0.0], (600, 1)), np.full(600, total)),
+                50 * MS)
+    assert ex.phase == 'moving'
+    core = PlannerCore(traj)
+    core.start(100 * MS)
+    out = ex.on_chunk(core.chunk(100 * MS), 100 * MS)
+    assert np.all(out.delta == end)
+    assert ex.phase == 'done'
+    ex.on_planner_state('done', 110 * MS)
+    ex.on_planner_state('waiting_at_vertex 0', 150 * MS)
+    assert ex.phase == 'planning' and ex.delta_cmd == end
 
 
 def test_a_repeated_plan_is_answered_from_the_cache(setup):

@@ -114,6 +114,19 @@ def _vertex(state: str) -> Tuple[str, Optional[int]]:
     return word, int(arg) if arg.strip().lstrip('-').isdigit() else None
 
 
+def _went_back(before, chunk, now_ns: int) -> bool:
+    """
+    Whether ``chunk`` starts at a motion time before the one in effect at ``now_ns``.
+
+    What is in effect now has happened, and within a run the motion time never goes back
+    (a hold only stops it): a chunk that starts before it is the next run's.
+    """
+    if before is None or len(chunk.t_ns) == 0:
+        return False
+    i = int(np.searchsorted(before.t_ns, now_ns, side='right')) - 1
+    return i >= 0 and float(chunk.tau[0]) < float(before.tau[i]) - VERTEX_EPS
+
+
 class PlanExecutor:
     """State machine of the redundancy manager (idle, reconfiguring, settling, moving...)."""
 
@@ -569,6 +582,7 @@ class PlanExecutor:
         The samples already past at ``now_ns`` are left out (counted in
         ``dropped_samples``); nothing is returned before the first measured delta.
         """
+        back = _went_back(self.future, chunk, now_ns)
         self.future = chunk
         self.chunk_ns = now_ns
         if self.trajectory is None or self.measured is None or len(chunk.t_ns) == 0:
@@ -585,7 +599,7 @@ class PlanExecutor:
             self.delta_cmd = self.target = float(self.measured[0])
         elif self.phase == 'fault' and self.start_in_fault:
             self.on_planner_state(self.planner_state, now_ns)   # a start that waited for it
-        self._follow(chunk, now_ns)
+        self._follow(chunk, now_ns, back)
         return self.task(now_ns)
 
     def _chunk_at_start(self) -> bool:
@@ -610,13 +624,25 @@ class PlanExecutor:
         tau = chunk.tau
         return bool(np.any((tau > VERTEX_EPS) & (tau < total - VERTEX_EPS)))
 
-    def _follow(self, chunk, now_ns: int):
-        """Follow the planner along ``chunk``: pre-grant vertices, find its next arrival."""
+    def _follow(self, chunk, now_ns: int, back: bool = False):
+        """
+        Follow the planner along ``chunk``: pre-grant vertices, find its next arrival.
+
+        ``back``: the chunk starts at a motion time before the one in effect now.
+        """
         self._advance(now_ns)
         if self.phase == 'fault':
             return
         tv = self.trajectory.vertex_times
         n = len(self.trajectory.segments)
+        if self.phase == 'moving' and back:
+            # the planner's motion time went back: the next run's start, come before this
+            # run's 'done' state (the topics arrive in any order, after a stall too); the
+            # run is over, delta stays where its plan leaves it
+            if n - 1 in self.segplans:
+                self._end_delta()
+            self.phase = 'done'
+            self.log.append('the next start came before the end of the run: done')
         if self.phase in ('idle', 'done') and np.any(chunk.tau <= VERTEX_EPS):
             self.passed = -1                  # a start ahead: vertex 0 is not passed yet
         if self.phase == 'moving' and n - 1 in self.segplans and \
