@@ -174,3 +174,29 @@ def test_rrr_analyze_writes_reports_figures_and_the_comparison(recorded):
     table = (out / 'comparison.md').read_text(encoding='utf-8')
     assert table.count('| discrete | yes |') == 2
     assert '![run 1](run_run1.png)' in (out / 'run.md').read_text(encoding='utf-8')
+
+
+DROPPED = DATA_PLANE + ('/diagnostics', '/parameter_events', '/ee_pose_measured')
+
+
+@pytest.mark.parametrize('dropped', DROPPED)
+def test_a_bag_without_a_topic_is_reported_with_what_can_be_computed(recorded, tmp_path, dropped):
+    from rrr_redundancy.analysis import analyze_bag, read_bag
+    from rrr_redundancy.analysis.report import markdown
+    from rrr_redundancy.recording import BagWriter
+    full = read_bag(str(recorded['bag']))
+    with BagWriter(str(tmp_path / 'part')) as w:
+        for topic, msgs in full.messages.items():
+            if topic != dropped:
+                for t, data in msgs:
+                    w.write(topic, t, data, full.types[topic])
+    a = analyze_bag(str(tmp_path / 'part'))
+    text = markdown(a)
+    assert any(dropped in p for p in a.problems) or dropped == '/ee_pose_measured', a.problems
+    if dropped == '/ee_pose_measured':          # the test bed's case: forward kinematics
+        run = a.runs[0]
+        assert run.measured_from == 'forward kinematics of /joint_states'
+        s = recorded['summary']
+        assert run.summary.max_dxy == pytest.approx(s.max_dxy, rel=1e-6, abs=1e-9)
+        assert run.summary.max_dphi == pytest.approx(s.max_dphi, rel=1e-6, abs=1e-9)
+    assert text.startswith('# Run analysis')
