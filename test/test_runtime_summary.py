@@ -24,3 +24,21 @@ def test_every_measured_pose_at_a_setpoint_is_paired_at_epoch_stamps():
     s = analyze(rec, mech, DeltaActuator.for_mechanism(mech), [0.0, 1.0])
     assert (s.matched, s.unmatched) == (100, 0)
     assert abs(s.max_dxy - err.max()) <= 1e-12
+
+
+def test_a_measured_pose_between_two_setpoints_is_paired_with_the_one_in_effect():
+    # the test bed's joint_state_broadcaster stamps with the controller's clock, off the
+    # setpoints' grid: each measurement is compared with the setpoint in effect at its stamp
+    mech = Mechanism.from_yaml(config_file('mechanism.yaml'))
+    rec = Recording()
+    t0 = 1_798_108_770_310_000_000
+    t = t0 + np.arange(1000) * MS
+    x = 0.39345 + 1e-5 * np.arange(1000)          # the setpoint moves 10 um per ms
+    rec.task.add(t, np.column_stack([x, np.full(1000, 0.66923), np.zeros(1000),
+                                     np.zeros(1000)]))
+    k = np.arange(0, 990, 7)
+    rec.measured = [(int(t0 + j * MS + 300_000), x[j], 0.66923, 0.0) for j in k]
+    rec.measured.append((int(t0 + 1200 * MS), x[-1], 0.66923, 0.0))   # past the end
+    s = analyze(rec, mech, DeltaActuator.for_mechanism(mech), [0.0, 1.0])
+    assert (s.matched, s.unmatched) == (len(k), 1)
+    assert s.max_dxy <= 1e-12

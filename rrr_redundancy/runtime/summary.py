@@ -108,6 +108,24 @@ def _runs(mask):
     return list(zip(np.nonzero(d == 1)[0], np.nonzero(d == -1)[0]))
 
 
+def setpoint_index(t_ns: np.ndarray, stamps: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """
+    Return (index, paired) of the sample in effect at each stamp, in sample times ``t_ns``.
+
+    A measurement stamped on the sample grid (the mock's update ticks) is paired with the
+    sample of its stamp; one stamped between two samples (a controller's own clock) with the
+    one before it. ``paired`` is false before the first sample, and more than one sample
+    spacing after the sample in effect (past the end, or in a gap).
+    """
+    stamps = np.asarray(stamps, dtype=np.int64)
+    if len(t_ns) == 0:
+        return np.zeros(len(stamps), dtype=np.int64), np.zeros(len(stamps), dtype=bool)
+    i = np.searchsorted(t_ns, stamps, side='right') - 1
+    spacing = int(np.median(np.diff(t_ns))) if len(t_ns) > 1 else 1
+    j = np.maximum(i, 0)
+    return j, (i >= 0) & (stamps - t_ns[j] < spacing)
+
+
 def analyze(rec: Recording, mech, actuator, vertex_times, settle_tol: float = 1e-4,
             limit_tol: float = 1e-3) -> Summary:
     """Analyze a recording; ``vertex_times`` (n + 1,) are the trajectory's (s)."""
@@ -152,8 +170,7 @@ def analyze(rec: Recording, mech, actuator, vertex_times, settle_tol: float = 1e
         m = np.array(rec.measured)
         # the stamps as integers: ns since the epoch do not fit a float's 53 bits exactly
         stamps = np.array([r[0] for r in rec.measured], dtype=np.int64)
-        i = np.searchsorted(task_t, stamps)
-        ok = (i < len(task_t)) & (task_t[np.minimum(i, len(task_t) - 1)] == stamps)
+        i, ok = setpoint_index(task_t, stamps)
         matched, unmatched = int(ok.sum()), int((~ok).sum())
         if ok.any():
             ref = task[i[ok]]
