@@ -106,3 +106,16 @@ def test_a_bag_is_never_written_over(tmp_path):
     with pytest.raises(BagError, match='exists'):
         BagWriter(str(bag_dir))
     shutil.rmtree(bag_dir)
+
+
+def test_damaged_messages_are_counted_and_named_in_the_analysis(tmp_path):
+    from rrr_redundancy.analysis import analyze_bag
+    bag_dir = tmp_path / 'run'
+    with BagWriter(str(bag_dir)) as w:
+        String = w.typestore.types[STRING]
+        w.write('/trajectory_planner/state', 10, w.serialize(String(data='idle'), STRING))
+        w.write('/trajectory_planner/state', 20, b'\x00\x01\x00\x00', STRING)  # cut
+    a = analyze_bag(str(bag_dir))
+    assert any('/trajectory_planner/state: 1 message(s) could not be decoded' in p
+               for p in a.problems), a.problems
+    assert a.runs == [] and any('missing' in p for p in a.problems)

@@ -3,9 +3,10 @@ A run recorded into bags and analysed: every message is there, the metrics are t
 
 The suite runs one process per node; the package's bag_recorder (rosbags) and a plain rclpy
 recorder (test/plain_recorder.py, the mcap library, no parameter snapshot: like
-``ros2 bag record -s mcap``) record the same run, each as its own process. The bags are read
-back with the other library than the one that wrote them, analysed with rrr_redundancy
-.analysis, cut off and analysed again.
+``ros2 bag record -s mcap``, into one bare .mcap file) record the same run, each as its own
+process. The bag_recorder's bag is read back and decoded with mcap_ros2, the other library
+than the one that wrote it; both are analysed with rrr_redundancy.analysis (mcap); copies are
+cut off, stripped of a topic, or stamped off the setpoints' grid, and analysed again.
 """
 
 import os
@@ -147,6 +148,7 @@ def test_a_bag_of_a_plain_recorder_is_analysed_alike(recorded):
     a = analyze_bag(str(recorded['plain']))
     # like ros2 bag record: no parameter snapshot, and no parameter changed during the run
     assert [p for p in a.problems if '/parameter_events' not in p] == []
+    assert any('no parameters of the redundancy_manager' in p for p in a.runs[0].problems)
     _same_as_the_monitor(a, recorded)
 
 
@@ -162,6 +164,16 @@ def test_a_bag_cut_off_mid_run_is_reported_with_what_it_holds(recorded, tmp_path
     assert status in (0, 1)
     text = (out / 'cut.md').read_text(encoding='utf-8')
     assert 'cut off after' in text and 'no metadata.yaml' in text
+    from rrr_redundancy.analysis import analyze_bag
+    a = analyze_bag(str(cut))
+    full = analyze_bag(str(recorded['bag']))
+    n = sum(a.topics.values())
+    assert 0 < n < sum(full.topics.values())
+    # the messages before the cut are those of the whole bag, up to the cut
+    assert all(a.topics.get(t, 0) <= full.topics[t] for t in a.topics)
+    if a.runs:                          # a run cut before its end says so
+        assert a.runs[0].completed or any('did not reach done' in p
+                                          for p in a.runs[0].problems)
 
 
 def test_rrr_analyze_writes_reports_figures_and_the_comparison(recorded):
@@ -200,3 +212,29 @@ def test_a_bag_without_a_topic_is_reported_with_what_can_be_computed(recorded, t
         assert run.summary.max_dxy == pytest.approx(s.max_dxy, rel=1e-6, abs=1e-9)
         assert run.summary.max_dphi == pytest.approx(s.max_dphi, rel=1e-6, abs=1e-9)
     assert text.startswith('# Run analysis')
+
+
+def test_joint_states_stamped_off_the_grid_are_paired_with_the_setpoint_in_effect(recorded,
+                                                                                  tmp_path):
+    # the test bed's broadcaster stamps with the controller's clock: the same run with its
+    # /joint_states 0.3 ms off the 1 ms grid, and no /ee_pose_measured (forward kinematics)
+    from rrr_redundancy.analysis import analyze_bag, read_bag
+    from rrr_redundancy.recording import BagWriter
+    from rrr_redundancy.runtime.cdr import decode_joint_state, encode_joint_state
+    full = read_bag(str(recorded['bag']))
+    with BagWriter(str(tmp_path / 'off')) as w:
+        for topic, msgs in full.messages.items():
+            if topic == '/ee_pose_measured':
+                continue
+            for t, data in msgs:
+                if topic == '/joint_states':
+                    js = decode_joint_state(data)
+                    data = encode_joint_state(js.stamp_ns + 300_000, js.frame_id, js.name,
+                                              js.position, js.velocity, js.effort)
+                w.write(topic, t, data, full.types[topic])
+    run = analyze_bag(str(tmp_path / 'off')).runs[0]
+    s = recorded['summary']
+    assert run.measured_from == 'forward kinematics of /joint_states'
+    assert abs(run.summary.matched - s.matched) <= 0.05 * s.matched
+    assert run.summary.max_dxy == pytest.approx(s.max_dxy, rel=1e-6, abs=1e-9)
+    assert run.summary.max_dphi == pytest.approx(s.max_dphi, rel=1e-6, abs=1e-9)

@@ -48,16 +48,22 @@ class Bag:
 
     def decoded(self, topic: str) -> List[Tuple[int, object]]:
         """Decode ``topic``: [(receipt time ns, message)], ``[]`` when the bag lacks it."""
-        if topic not in self.messages:
+        if not self.messages.get(topic):
             return []
         from mcap.records import Schema
         from mcap_ros2.decoder import DecoderFactory
+        if topic not in self._schemas:
+            self.problems.append(f'{topic}: no message definition in the bag: not decoded')
+            return []
         name, encoding, data = self._schemas[topic]
         schema = Schema(id=0, data=data, encoding=encoding, name=name)
-        decode = DecoderFactory().decoder_for('cdr', schema)
+        try:
+            decode = DecoderFactory().decoder_for('cdr', schema)
+        except Exception as exc:  # noqa: B902 - a damaged definition: named, not raised
+            decode, encoding = None, f'{encoding} ({exc.__class__.__name__})'
         if decode is None:
-            raise BagError(f'{self.path}: topic {topic}: schema encoding {encoding!r} '
-                           f'cannot be decoded')
+            self.problems.append(f'{topic}: schema encoding {encoding!r} cannot be decoded')
+            return []
         out = []
         bad = 0
         for t, raw in self.messages[topic]:

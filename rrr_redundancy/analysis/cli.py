@@ -4,10 +4,10 @@ rrr-analyze: analyse recorded runs (rosbag2 bags with MCAP storage) into the pap
     rrr-analyze BAG [BAG ...] [--out DIR]
 
 For each bag: ``DIR/<bag>.md`` (the report) and ``DIR/<bag>_run<k>.png`` (the Fig. 4
-analogue of each run); with several bags, ``DIR/comparison.md`` sets all runs side by side
-(Table II from measurements). The reports are also printed. Exit status 0 when every bag
-was read and had at least one run, 1 when one had none, 2 when a path is not a bag (one
-line on stderr) or the options are wrong.
+analogue of each run; a second bag of the same name gets ``<bag>_2``); with several bags,
+``DIR/comparison.md`` sets all runs side by side (Table II from measurements). The reports
+are also printed. Exit status 0 when every bag was read and had at least one run, 1 when one
+had none, 2 when a path is not a bag (one line on stderr) or the options are wrong.
 """
 
 from __future__ import annotations
@@ -37,7 +37,8 @@ def main(argv=None, out=sys.stdout) -> int:
         from .report import comparison, figure, markdown
         from .run import analyze_bag, BagError
     except ImportError as exc:           # the bags extra of the package is not installed
-        print(f'rrr-analyze: {exc} (pip install rosbags mcap-ros2-support)', file=sys.stderr)
+        print(f'rrr-analyze: {exc} (pip install mcap mcap-ros2-support matplotlib)',
+              file=sys.stderr)
         return 2
     analyses = []
     for path in args.bags:
@@ -48,8 +49,12 @@ def main(argv=None, out=sys.stdout) -> int:
             return 2
     os.makedirs(args.out, exist_ok=True)
     status = 0
+    stems = []
     for a in analyses:
-        stem = _stem(a.path)
+        stem, k = _stem(a.path), 2
+        while stem in stems:                 # two bags of one name: reports side by side
+            stem, k = f'{_stem(a.path)}_{k}', k + 1
+        stems.append(stem)
         figs = []
         for run in a.runs:
             name = f'{stem}_run{run.index}.png'

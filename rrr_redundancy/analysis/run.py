@@ -35,7 +35,7 @@ from ..mechanism import Mechanism
 from ..recording.topics import TOPICS
 from ..runtime.messages import (joint_state_of, parse_state, quaternion_to_yaw, to_ns,
                                 trajectory_from_vertices, trajectory_samples)
-from ..runtime.summary import analyze, Recording, Summary
+from ..runtime.summary import analyze, Recording, setpoint_index, Summary
 from ..runtime.trajectory_gate import JOINT_NAMES
 
 EE_NAMES = ('x', 'y', 'phi', 'motion_time')
@@ -145,10 +145,16 @@ def _parameter_value(v):
     return list(value) if isinstance(value, (list, tuple, bytes)) else value
 
 
-def parameters_of(bag: Bag) -> Dict[str, Dict[str, object]]:
-    """Return {node: {parameter: value}} from /parameter_events (snapshots and changes)."""
+def parameters_of(bag: Bag, until_ns: Optional[int] = None) -> Dict[str, Dict[str, object]]:
+    """
+    Return {node: {parameter: value}} from /parameter_events: snapshots and changes.
+
+    ``until_ns``: only the events received up to then (the parameters a run started with).
+    """
     out: Dict[str, Dict[str, object]] = {}
-    for _, ev in bag.decoded('/parameter_events'):
+    for t, ev in bag.decoded('/parameter_events'):
+        if until_ns is not None and t > until_ns:
+            break
         node = ev.node.lstrip('/')
         d = out.setdefault(node, {})
         for p in list(ev.new_parameters) + list(ev.changed_parameters):
@@ -161,12 +167,19 @@ def _states(bag: Bag, topic: str) -> List[Tuple[int, str]]:
 
 
 def _runs(states: List[Tuple[int, str]]) -> List[Tuple[int, Optional[int], int]]:
-    """Return [(start index, done index or None, end index)] of the runs in the states."""
+    """
+    Return [(start index, done index or None, end index)] of the runs in the states.
+
+    A start: ``waiting_at_vertex 0`` (``running 0`` without the vertex handshake) after
+    idle or done, or as the first state; the run ends at its ``done``, else before the
+    next start or at the last state.
+    """
     runs = []
     prev = None
     for i, (_, s) in enumerate(states):
         word, k, _ = parse_state(s)
-        if word == 'waiting_at_vertex' and k == 0 and (prev is None or prev in ('idle', 'done')):
+        if word in ('waiting_at_vertex', 'running') and k == 0 and \
+                (prev is None or prev in ('idle', 'done')):
             runs.append([i, None, len(states) - 1])
         elif word == 'done' and runs and runs[-1][1] is None:
             runs[-1][1] = i
@@ -268,9 +281,15 @@ def _joint_rows(bag: Bag, t0: int, t1: int, problems: List[str]):
 # ----------------------------------------------------------------------- metrics
 
 def _segment_of(tau: np.ndarray, tv: np.ndarray) -> np.ndarray:
-    """Segment index of motion times strictly inside a segment, else -1 (at a vertex)."""
-    k = np.searchsorted(tv, tau, side='left') - 1
-    inside = (k >= 0) & (k < len(tv) - 1) & (tau > tv[np.clip(k, 0, None)] + 1e-9)
+    """
+    Return the segment of each motion time strictly inside one, else -1.
+
+    -1 at a vertex: a wait there (a reconfiguration, the final rest) belongs to no
+    segment's motion, as in the model's prediction.
+    """
+    eps = 1e-9
+    k = np.clip(np.searchsorted(tv, tau, side='right') - 1, 0, len(tv) - 2)
+    inside = (tau > tv[k] + eps) & (tau < tv[k + 1] - eps)
     return np.where(inside, k, -1)
 
 
@@ -278,14 +297,14 @@ def _errors(poses, task, st: np.ndarray, meas: np.ndarray, mech):
     """
     Return (stamps, dxy, dphi, bound_xy, bound_phi, tau) of the measured poses at a setpoint.
 
-    ``st`` (n,) int64 stamps and ``meas`` (n, 3) poses; those whose stamp is a sample time
-    of the task trajectory in effect are compared with it (as runtime.summary.analyze).
+    ``st`` (n,) int64 stamps and ``meas`` (n, 3) poses, each compared with the task sample
+    in effect at its stamp (runtime.summary.setpoint_index, as runtime.summary.analyze).
     """
     if len(st) == 0 or len(task.t_ns) == 0:
         e = np.zeros(0)
         return np.zeros(0, dtype=np.int64), e, e, e, e, e
-    i = np.searchsorted(task.t_ns, st)
-    ok = (i < len(task.t_ns)) & (task.t_ns[np.minimum(i, len(task.t_ns) - 1)] == st)
+    i, ok = setpoint_index(task.t_ns, st)
+    ok &= np.all(np.isfinite(meas), axis=1)      # (a forward kinematics that failed)
     st, i, meas = st[ok], i[ok], meas[ok]
     ref = task.values[i]
     dxy = np.hypot(meas[:, 0] - ref[:, 0], meas[:, 1] - ref[:, 1])
@@ -401,9 +420,27 @@ def _strategy_at(manager_states, params, t: int) -> str:
     return strategy
 
 
-def _analyze_run(bag, mech, index, t0, t1, done, planner_states, manager_states, params,
+def _fault_of(manager_states, t0: int) -> str:
+    """
+    Return the manager's first fault of the run from ``t0`` ('' for none).
+
+    A fault of the run before is republished (20 Hz) until the start clears it: a fault
+    counts once the manager has shown another state since ``t0``, unless it never did.
+    """
+    after = [s for t, s in manager_states if t >= t0]
+    j = next((i for i, s in enumerate(after) if not s.startswith('fault')), None)
+    faults = [s for s in (after if j is None else after[j:]) if s.startswith('fault')]
+    return faults[0].split(' |')[0][len('fault '):] if faults else ''
+
+
+def _analyze_run(bag, index, t0, t1, done, planner_states, manager_states, params,
                  traj) -> RunAnalysis:
     problems: List[str] = []
+    mech = _mechanism(params, problems)
+    if 'redundancy_manager' not in params:
+        problems.append('no parameters of the redundancy_manager before the run (no '
+                        'snapshot, as with ros2 bag record): the installed mechanism and the '
+                        'default limits are assumed, the strategy is the one of its state')
     rec = Recording()
     _timeline(rec.poses, bag, '/ee_trajectory', EE_NAMES, t0, t1, problems)
     _timeline(rec.task, bag, '/task_trajectory', TASK_NAMES, t0, t1, problems)
@@ -422,13 +459,20 @@ def _analyze_run(bag, mech, index, t0, t1, done, planner_states, manager_states,
     rec.positions = [(t, *r[:4]) for t, r in zip(js_t.tolist(), js.tolist())]
     rec.planner_states = [(t, s) for t, s in planner_states if t0 <= t <= t1]
     rec.manager_states = [(t, s) for t, s in manager_states if lo <= t <= t1]
-    fault = next((s.split(' |')[0][len('fault '):] for _, s in rec.manager_states
-                  if s.startswith('fault')), '')
+    fault = _fault_of(manager_states, t0)
     actuator, options = _limits(mech, params.get('redundancy_manager', {}))
     summary = analyze(rec, mech, actuator, traj.vertex_times)
     strategy = _strategy_at(manager_states, params, t0)
     prediction = _diagnostics_prediction(bag, strategy, t0, t1)
-    delta0 = float(js[0, 3]) if len(js) else 0.0
+    # the model plans from the delta commanded at the start, as the manager does
+    if len(rec.task.t_ns):
+        delta0 = float(rec.task.values[0, 3])
+    elif len(js):
+        delta0 = float(js[0, 3])
+        problems.append('no task trajectory: the model plans from the measured delta')
+    else:
+        delta0 = 0.0
+        problems.append('no task trajectory nor /joint_states: the model plans from delta 0')
     model, why = model_prediction(mech, traj, strategy, delta0, actuator, options) \
         if strategy else (None, 'the strategy of the run is not in the bag')
     if prediction is None:
@@ -452,6 +496,13 @@ def _analyze_run(bag, mech, index, t0, t1, done, planner_states, manager_states,
         problems.append('no actuator trajectory (/actuator_trajectory): no tracking errors')
     if not len(m_t):
         problems.append('no measured pose: no pose errors')
+    elif summary.matched == 0:
+        problems.append(f'none of the {len(m_t)} measured poses is at a task setpoint: no '
+                        f'pose errors')
+    lost = int(np.count_nonzero(~np.all(np.isfinite(m_pose), axis=1)))
+    if lost:
+        problems.append(f'{lost} measured pose(s) where the forward kinematics of '
+                        f'/joint_states did not converge: left out')
     if done is None:
         why = f' (fault: {fault})' if fault else ' before the bag ends'
         problems.append('the run did not reach done' + why)
@@ -467,23 +518,28 @@ def _analyze_run(bag, mech, index, t0, t1, done, planner_states, manager_states,
 def analyze_bag(path: str, bag: Optional[Bag] = None) -> BagAnalysis:
     """Read and analyse a bag (see the module docstring); BagError if it is not one."""
     bag = bag if bag is not None else read_bag(path)
-    problems = list(bag.problems)
+    problems = []
     topics = {t: bag.count(t) for t in sorted(bag.messages)}
     for t in TOPICS:
         if t.needed and not bag.count(t.name):
             problems.append(f'topic {t.name} is missing ({t.what})')
-    params = parameters_of(bag) if bag.count('/parameter_events') else {}
-    mech = _mechanism(params, problems)
     planner_states = _states(bag, '/trajectory_planner/state')
     manager_states = _states(bag, '/redundancy_manager/state')
     vertices = bag.decoded('/planned_vertices')
     runs = []
-    for i, (a, d, b) in enumerate(_runs(planner_states)):
+    spans = _runs(planner_states)
+    end_of_bag = max((m[-1][0] for m in bag.messages.values() if m), default=0)
+    for i, (a, d, b) in enumerate(spans):
         t0 = planner_states[a][0]
         t1 = planner_states[b][0] + AFTER_DONE_NS if d is not None else \
-            (planner_states[b + 1][0] if b + 1 < len(planner_states) else
-             max(m[-1][0] for m in bag.messages.values() if m))
-        before = [m for t, m in vertices if t <= t1]
+            (planner_states[b + 1][0] if b + 1 < len(planner_states) else end_of_bag)
+        if i + 1 < len(spans):                   # (its final rest ends at the next start)
+            t1 = min(t1, planner_states[spans[i + 1][0]][0] - 1)
+        before = [m for t, m in vertices if t <= t0]
+        if not before:
+            before = [m for t, m in vertices if t <= t1][:1]
+            if before:
+                problems.append(f'run {i + 1}: /planned_vertices came only after its start')
         if not before:
             problems.append(f'run {i + 1}: no /planned_vertices before it: not analysed')
             continue
@@ -492,12 +548,17 @@ def analyze_bag(path: str, bag: Optional[Bag] = None) -> BagAnalysis:
         except ValueError as exc:
             problems.append(f'run {i + 1}: {exc}: not analysed')
             continue
-        runs.append(_analyze_run(bag, mech, len(runs) + 1, t0, t1, d, planner_states,
+        params = parameters_of(bag, until_ns=t0)
+        runs.append(_analyze_run(bag, len(runs) + 1, t0, t1, d, planner_states,
                                  manager_states, params, traj))
     if not runs and planner_states:
         problems.append('no run: the planner never started (no waiting_at_vertex 0 after '
                         'idle or done)')
-    return BagAnalysis(path, runs, problems, topics, params)
+    read = []                                    # the reading's, and the decoding's since
+    for p in bag.problems:
+        if p not in read:
+            read.append(p)
+    return BagAnalysis(path, runs, read + problems, topics, parameters_of(bag))
 
 
 __all__ = ['analyze_bag', 'BagAnalysis', 'BagError', 'model_prediction', 'Prediction',
