@@ -458,6 +458,21 @@ def test_the_next_start_before_the_done_state_keeps_delta_at_the_end(setup, segm
     assert ex.phase == 'planning' and ex.delta_cmd == end
 
 
+def test_a_late_chunk_in_a_run_does_not_end_it(setup):
+    # a chunk that comes 20 ms after its first sample: its past head (motion times before
+    # the one in effect now) was in effect before; the run goes on
+    mech, act, traj = setup
+    p = Pipeline(mech, act, traj, 'discrete')
+    p.command(p.core.start(p.now))
+    while not (p.core.state_at(p.now) or '').startswith('running 1'):
+        p.step()
+    late = p.core.chunk(p.now - 20 * MS)
+    assert late.tau[0] < p.ex.future.tau[np.searchsorted(p.ex.future.t_ns, p.now) - 1]
+    p.ex.on_chunk(late, p.now)
+    assert p.ex.phase == 'moving' and p.ex.segment >= 1
+    assert p.step(int(20e9 / TICK)) and p.infeasible == []
+
+
 def test_a_repeated_plan_is_answered_from_the_cache(setup):
     # the same strategy from the same delta on the same trajectory: the verified answer of
     # the first run, with the new request's id; a new trajectory or a refusal is not reused

@@ -116,15 +116,18 @@ def _vertex(state: str) -> Tuple[str, Optional[int]]:
 
 def _went_back(before, chunk, now_ns: int) -> bool:
     """
-    Whether ``chunk`` starts at a motion time before the one in effect at ``now_ns``.
+    Whether ``chunk`` shows a motion time before the one ``before`` had in effect at now.
 
-    What is in effect now has happened, and within a run the motion time never goes back
-    (a hold only stops it): a chunk that starts before it is the next run's.
+    What is in effect now has happened, the planner's commands take effect a lead ahead,
+    and within a run the motion time never goes back (a hold only stops it): a chunk whose
+    sample at now (its first, if it starts later) is before it is the next run's. (A late
+    chunk's past head is not compared: it was in effect before now.)
     """
     if before is None or len(chunk.t_ns) == 0:
         return False
     i = int(np.searchsorted(before.t_ns, now_ns, side='right')) - 1
-    return i >= 0 and float(chunk.tau[0]) < float(before.tau[i]) - VERTEX_EPS
+    j = max(int(np.searchsorted(chunk.t_ns, now_ns, side='right')) - 1, 0)
+    return i >= 0 and float(chunk.tau[j]) < float(before.tau[i]) - VERTEX_EPS
 
 
 class PlanExecutor:
