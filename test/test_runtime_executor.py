@@ -414,15 +414,20 @@ def test_a_refused_grant_is_not_asked_again_at_once(setup):
     assert ex.passed == 1 and ex.phase == 'moving'     # the late answer of a continue
 
 
-def test_the_end_keeps_delta_where_the_plan_leaves_it_when_the_segments_lag(setup):
-    # the manager still thinks it is in segment 0 when the chunk shows the end (a loaded
-    # machine): after 'done', delta stays at the plan's end, never jumps back
+def _planned(setup, strategy):
+    """Return (a manager with its plan of the trajectory, the delta the plan ends at)."""
     mech, act, traj = setup
-    ex = PlanExecutor(mech, act, 'continuous')
+    ex = PlanExecutor(mech, act, strategy)
     ex.set_trajectory(traj)
     ex.on_measured(0.0, 0.0, 0)
     ex.plan_now(0)
-    end = float(ex.segplans[2].delta_at(traj.durations[2])[0])
+    return ex, float(ex.segplans[2].delta_at(traj.durations[2])[0])
+
+
+def test_the_end_keeps_delta_where_the_plan_leaves_it_when_the_segments_lag(setup):
+    # the manager still thinks it is in segment 0 when the chunk shows the end (a loaded
+    # machine): after 'done', delta stays at the plan's end, never jumps back
+    ex, end = _planned(setup, 'continuous')
     ex.phase, ex.segment, ex.passed = 'moving', 0, 2
     ex.on_planner_state('done', 10 * MS)
     assert ex.phase == 'done' and ex.delta_cmd == end
@@ -434,12 +439,8 @@ def test_the_next_start_before_the_done_state_keeps_delta_at_the_end(setup, segm
     # first chunk before the planner's 'done' (states and chunks come in any order): the
     # chunk at motion time 0 ends the run; delta stays where the plan leaves it, it does not
     # jump to the plan's value at the start (kinematics refused theta_1 at -219 rad/s)
-    mech, act, traj = setup
-    ex = PlanExecutor(mech, act, 'discrete')
-    ex.set_trajectory(traj)
-    ex.on_measured(0.0, 0.0, 0)
-    ex.plan_now(0)
-    end = float(ex.segplans[2].delta_at(traj.durations[2])[0])
+    traj = setup[2]
+    ex, end = _planned(setup, 'discrete')
     assert abs(end - float(ex.segplans[0].delta_at(0.0)[0])) > 0.01
     ex.phase, ex.segment, ex.passed = 'moving', segment, 2
     ex.on_planner_state('running 2', 0)
