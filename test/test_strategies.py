@@ -135,34 +135,52 @@ def test_discrete_on_demand_switches_when_a_threshold_is_violated():
     assert strict.switches == disc.switches
 
 
-def singular_delta_pose():
-    """Find a pose where det A takes both signs as delta sweeps the stroke (and where)."""
+def singular_delta_pose(plannable=False):
+    """
+    Find a pose where det A takes both signs as delta sweeps the stroke (and where).
+
+    Return (pose, delta of the largest det A, delta of the smallest, the problem of a small
+    triangle from the pose starting at the first delta). ``plannable``: the first such pose
+    where the single and the discrete strategies both plan that triangle.
+    """
     d = np.linspace(-0.5, 0.5, 201)
     for y in np.linspace(0.0, 0.9, 37):
         for x in np.linspace(0.1, 1.1, 41):
             pose = (x, y, math.radians(-40.0))
             det = MECH.det_a(np.broadcast_to(pose, (201, 3)), d)
-            if np.any(det > 0.05) and np.any(det < -0.05):
-                return pose, d[np.nanargmax(det)], d[np.nanargmin(det)]
+            if not (np.any(det > 0.05) and np.any(det < -0.05)):
+                continue
+            d_pos, d_neg = d[np.nanargmax(det)], d[np.nanargmin(det)]
+            tri = polygon([pose[:2], (pose[0] + 0.05, pose[1]), (pose[0], pose[1] - 0.05)],
+                          pose[2], 1.5)
+            problem = Problem(MECH, tri, options=StrategyOptions(initial_delta=float(d_pos)))
+            try:
+                if plannable:
+                    for name in ('single', 'discrete'):
+                        get_strategy(name).plan(problem)
+            except (StrategyError, ValueError):
+                continue
+            return pose, d_pos, d_neg, problem
     raise AssertionError('no pose found')
 
 
 def test_a_reconfiguration_that_would_cross_a_singularity_is_refused():
-    pose, d_pos, d_neg = singular_delta_pose()
-    tri = polygon([pose[:2], (pose[0] + 0.05, pose[1]), (pose[0], pose[1] - 0.05)], pose[2],
-                  1.5)
-    problem = Problem(MECH, tri, options=StrategyOptions(initial_delta=float(d_pos)))
+    pose, d_pos, d_neg, problem = singular_delta_pose()
     with pytest.raises(StrategyError, match='would cross a type-2 singularity'):
         problem.reconfiguration(0, d_pos, d_neg, pose[2], pose[2], initial=False)
     lo, hi = problem.safe_interval(pose, d_pos)
     assert lo <= d_pos <= hi and not lo <= d_neg <= hi
-    # every plan keeps to the safe interval at the start
+
+
+def test_every_plan_keeps_to_the_safe_interval_at_the_start():
+    # at a pose where the singularity locus crosses the stroke, both strategies plan (the
+    # loop used to skip a strategy that refused, and both did at the first such pose)
+    pose, d_pos, d_neg, problem = singular_delta_pose(plannable=True)
+    lo, hi = problem.safe_interval(pose, d_pos)
+    assert not lo <= d_neg <= hi
     for name in ('single', 'discrete'):
-        try:
-            plan = get_strategy(name).plan(problem)
-        except StrategyError:
-            continue
-        assert lo - 1e-9 <= plan.segments[0].delta_start <= hi + 1e-9
+        plan = get_strategy(name).plan(problem)
+        assert lo - 1e-9 <= plan.segments[0].delta_start <= hi + 1e-9, name
 
 
 def _max_gamma(res):
