@@ -35,7 +35,7 @@ from ..mechanism import Mechanism
 from ..recording.topics import TOPICS
 from ..runtime.messages import (joint_state_of, parse_state, quaternion_to_yaw, to_ns,
                                 trajectory_from_vertices, trajectory_samples)
-from ..runtime.summary import analyze, Recording, setpoint_index, Summary
+from ..runtime.summary import analyze, pose_errors, Recording, Summary
 from ..runtime.trajectory_gate import JOINT_NAMES
 
 EE_NAMES = ('x', 'y', 'phi', 'motion_time')
@@ -297,22 +297,15 @@ def _errors(poses, task, st: np.ndarray, meas: np.ndarray, mech):
     """
     Return (stamps, dxy, dphi, bound_xy, bound_phi, tau) of the measured poses at a setpoint.
 
-    ``st`` (n,) int64 stamps and ``meas`` (n, 3) poses, each compared with the task sample
-    in effect at its stamp (runtime.summary.setpoint_index, as runtime.summary.analyze).
+    ``st`` (n,) int64 stamps and ``meas`` (n, 3) poses, compared as runtime.summary.analyze
+    does (:func:`~rrr_redundancy.runtime.summary.pose_errors`); ``tau`` the motion time of
+    the pose setpoint in effect at each stamp.
     """
-    if len(st) == 0 or len(task.t_ns) == 0:
-        e = np.zeros(0)
-        return np.zeros(0, dtype=np.int64), e, e, e, e, e
-    i, ok = setpoint_index(task.t_ns, st)
-    ok &= np.all(np.isfinite(meas), axis=1)      # (a forward kinematics that failed)
-    st, i, meas = st[ok], i[ok], meas[ok]
-    ref = task.values[i]
-    dxy = np.hypot(meas[:, 0] - ref[:, 0], meas[:, 1] - ref[:, 1])
-    dphi = np.abs(np.angle(np.exp(1j * (meas[:, 2] - ref[:, 2]))))
-    bxy, bphi = mech.max_pose_error(ref[:, :3], ref[:, 3])
-    j = np.clip(np.searchsorted(poses.t_ns, st, side='right') - 1, 0, max(len(poses) - 1, 0))
-    tau = poses.values[j, 3] if len(poses) else np.full(len(st), np.nan)
-    return st, dxy, dphi, np.asarray(bxy), np.asarray(bphi), tau
+    e = pose_errors(task.t_ns, task.values, st, meas, mech)
+    j = np.clip(np.searchsorted(poses.t_ns, e.t_ns, side='right') - 1, 0,
+                max(len(poses) - 1, 0))
+    tau = poses.values[j, 3] if len(poses) else np.full(len(e.t_ns), np.nan)
+    return e.t_ns, e.dxy, e.dphi, e.bound_xy, e.bound_phi, tau
 
 
 def _tracking(commands, joints) -> List[Tracking]:
@@ -554,11 +547,8 @@ def analyze_bag(path: str, bag: Optional[Bag] = None) -> BagAnalysis:
     if not runs and planner_states:
         problems.append('no run: the planner never started (no waiting_at_vertex 0 after '
                         'idle or done)')
-    read = []                                    # the reading's, and the decoding's since
-    for p in bag.problems:
-        if p not in read:
-            read.append(p)
-    return BagAnalysis(path, runs, read + problems, topics, parameters_of(bag))
+    # the reading's problems, and the decoding's since (each topic is decoded once)
+    return BagAnalysis(path, runs, bag.problems + problems, topics, parameters_of(bag))
 
 
 __all__ = ['analyze_bag', 'BagAnalysis', 'BagError', 'model_prediction', 'Prediction',

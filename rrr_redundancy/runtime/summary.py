@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, NamedTuple, Optional, Tuple
 
 import numpy as np
 
@@ -126,6 +126,36 @@ def setpoint_index(t_ns: np.ndarray, stamps: np.ndarray) -> Tuple[np.ndarray, np
     return j, (i >= 0) & (stamps - t_ns[j] < spacing)
 
 
+class PoseErrors(NamedTuple):
+    """Measured poses compared with the task setpoint in effect at their stamps."""
+
+    t_ns: np.ndarray           #: (k,) stamps of the measurements paired (int64 ns)
+    index: np.ndarray          #: (k,) their setpoints' indices in the task samples
+    dxy: np.ndarray            #: (k,) translational error (m)
+    dphi: np.ndarray           #: (k,) rotational error (rad)
+    bound_xy: np.ndarray       #: (k,) first-order bound of the setpoint (m)
+    bound_phi: np.ndarray      #: (k,) (rad)
+
+
+def pose_errors(task_t, task, stamps, meas, mech) -> PoseErrors:
+    """
+    Compare measured poses ``meas`` (n, 3) at ``stamps`` (n,) with the task samples.
+
+    ``task_t`` (N,) ns and ``task`` (N, 4) x, y, phi, delta. Each measurement is paired with
+    the sample in effect at its stamp (:func:`setpoint_index`); non-finite measurements (a
+    forward kinematics that did not converge) are left out.
+    """
+    stamps = np.asarray(stamps, dtype=np.int64)
+    meas = np.asarray(meas, dtype=float).reshape(len(stamps), 3)
+    i, ok = setpoint_index(task_t, stamps)
+    ok &= np.all(np.isfinite(meas), axis=1)
+    ref = task[i[ok]]
+    dxy = np.hypot(meas[ok, 0] - ref[:, 0], meas[ok, 1] - ref[:, 1])
+    dphi = np.abs(np.angle(np.exp(1j * (meas[ok, 2] - ref[:, 2]))))
+    bxy, bphi = mech.max_pose_error(ref[:, :3], ref[:, 3]) if len(ref) else (dxy, dphi)
+    return PoseErrors(stamps[ok], i[ok], dxy, dphi, np.asarray(bxy), np.asarray(bphi))
+
+
 def analyze(rec: Recording, mech, actuator, vertex_times, settle_tol: float = 1e-4,
             limit_tol: float = 1e-3) -> Summary:
     """Analyze a recording; ``vertex_times`` (n + 1,) are the trajectory's (s)."""
@@ -167,21 +197,15 @@ def analyze(rec: Recording, mech, actuator, vertex_times, settle_tol: float = 1e
     max_dxy = max_dphi = ratio_xy = ratio_phi = bxy = bphi = 0.0
     matched = unmatched = 0
     if rec.measured and len(task_t):
-        m = np.array(rec.measured)
         # the stamps as integers: ns since the epoch do not fit a float's 53 bits exactly
         stamps = np.array([r[0] for r in rec.measured], dtype=np.int64)
-        i, ok = setpoint_index(task_t, stamps)
-        matched, unmatched = int(ok.sum()), int((~ok).sum())
-        if ok.any():
-            ref = task[i[ok]]
-            meas = m[ok, 1:]
-            exy = np.hypot(meas[:, 0] - ref[:, 0], meas[:, 1] - ref[:, 1])
-            ephi = np.abs(np.angle(np.exp(1j * (meas[:, 2] - ref[:, 2]))))
-            bound_xy, bound_phi = mech.max_pose_error(ref[:, :3], ref[:, 3])
-            max_dxy, max_dphi = float(exy.max()), float(ephi.max())
-            ratio_xy = float(np.max(exy / bound_xy))
-            ratio_phi = float(np.max(ephi / bound_phi))
-            bxy, bphi = float(np.max(bound_xy)), float(np.max(bound_phi))
+        e = pose_errors(task_t, task, stamps, np.array(rec.measured)[:, 1:], mech)
+        matched, unmatched = len(e.t_ns), len(stamps) - len(e.t_ns)
+        if matched:
+            max_dxy, max_dphi = float(e.dxy.max()), float(e.dphi.max())
+            ratio_xy = float(np.max(e.dxy / e.bound_xy))
+            ratio_phi = float(np.max(e.dphi / e.bound_phi))
+            bxy, bphi = float(np.max(e.bound_xy)), float(np.max(e.bound_phi))
     min_det = math.nan
     step = 0.0
     if len(task_t):
