@@ -41,13 +41,24 @@ class Bag:
     problems: List[str]
     metadata: Optional[dict] = None
     _schemas: Dict[str, Tuple[str, str, bytes]] = dataclasses.field(default_factory=dict)
+    _decoded: Dict[str, List[Tuple[int, object]]] = dataclasses.field(default_factory=dict)
 
     def count(self, topic: str) -> int:
         """Return the number of messages of ``topic`` (0 when absent)."""
         return len(self.messages.get(topic, ()))
 
     def decoded(self, topic: str) -> List[Tuple[int, object]]:
-        """Decode ``topic``: [(receipt time ns, message)], ``[]`` when the bag lacks it."""
+        """
+        Decode ``topic``: [(receipt time ns, message)], ``[]`` when the bag lacks it.
+
+        Decoded once (a run's analysis asks several times); what cannot be decoded is left
+        out and named in :attr:`problems`.
+        """
+        if topic not in self._decoded:
+            self._decoded[topic] = self._decode(topic)
+        return self._decoded[topic]
+
+    def _decode(self, topic: str) -> List[Tuple[int, object]]:
         if not self.messages.get(topic):
             return []
         from mcap.records import Schema
@@ -74,12 +85,6 @@ class Bag:
         if bad:
             self.problems.append(f'{topic}: {bad} message(s) could not be decoded')
         return out
-
-    @property
-    def start_ns(self) -> Optional[int]:
-        """Return the receipt time of the first message (None for an empty bag)."""
-        firsts = [m[0][0] for m in self.messages.values() if m]
-        return min(firsts) if firsts else None
 
 
 def _files_of(path: str) -> Tuple[List[str], Optional[dict], List[str]]:
