@@ -18,14 +18,13 @@ import time
 
 from conftest import close_session, make_session, start_suite
 import pytest
+from rrr_redundancy.recording import DATA_PLANE
 
 pytest.importorskip('rosbags')
 pytest.importorskip('mcap_ros2')
 
 DURATION = 1.5
 HERE = Path(__file__).resolve().parent
-DATA_PLANE = ('/ee_trajectory', '/task_trajectory', '/actuator_trajectory', '/joint_states',
-              '/planned_vertices', '/trajectory_planner/state', '/redundancy_manager/state')
 
 
 def _wait_for_lines(path, words, timeout):

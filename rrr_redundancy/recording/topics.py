@@ -60,6 +60,11 @@ TOPICS: Tuple[Topic, ...] = (
 
 BY_NAME = {t.name: t for t in TOPICS}
 
+#: the topics that flow before any start: a recorder has matched the suite once it has a
+#: message of each (rrr-mock-run waits for that before it starts the run)
+DATA_PLANE = ('/planned_vertices', '/ee_trajectory', '/task_trajectory', '/actuator_trajectory',
+              '/joint_states', '/trajectory_planner/state', '/redundancy_manager/state')
+
 
 def record_command(output: str = 'run') -> str:
     """Return the ``ros2 bag record`` command of the test bed for these topics."""

@@ -98,12 +98,6 @@ def run_job(args, out=sys.stdout):
     executor = None
     recorder = None
     try:
-        if args.in_process and args.record:
-            from ..nodes.bag_recorder import BagRecorder
-            from rclpy.parameter import Parameter
-            recorder = BagRecorder(parameter_overrides=[
-                Parameter('output', value=os.path.abspath(args.record))])
-            nodes.append(recorder)
         if args.in_process:
             from rclpy.executors import SingleThreadedExecutor
             from rclpy.parameter import Parameter
@@ -113,7 +107,11 @@ def run_job(args, out=sys.stdout):
                        'kinematics': kinematics.Kinematics,
                        'mock_driver': mock_driver.MockDriver}
             executor = SingleThreadedExecutor()
-            if recorder is not None:
+            if args.record:                    # first: it records the others from their start
+                from ..nodes.bag_recorder import BagRecorder
+                recorder = BagRecorder(parameter_overrides=[
+                    Parameter('output', value=os.path.abspath(args.record))])
+                nodes.append(recorder)
                 executor.add_node(recorder)
             for name, cls in classes.items():
                 over = [Parameter(k, value=v) for k, v in params[name].items()]
@@ -181,8 +179,8 @@ def run_job(args, out=sys.stdout):
 
 def wait_recording(session, timeout: float):
     """Wait until the recorder has every node's parameters and the data-plane topics."""
-    want = {'/ee_trajectory', '/task_trajectory', '/actuator_trajectory', '/joint_states',
-            '/planned_vertices', '/trajectory_planner/state', '/redundancy_manager/state'}
+    from ..recording import DATA_PLANE
+    want = set(DATA_PLANE)
 
     def ready():
         d = session.diagnostics('bag_recorder')
