@@ -2,7 +2,8 @@
 ``rrr-mock-run --record`` and ``rrr-analyze`` as a newcomer runs them: two commands, one report.
 
 Both run as their own processes (``python -m``, the console scripts' modules) on the test
-session's domain; the mock run starts the node processes and the bag recorder itself.
+session's domain; the mock run starts the node processes and the bag recorder itself, or,
+with ``--in-process``, runs them all in its own process.
 """
 
 import os
@@ -29,9 +30,10 @@ def _row(text, name):
     return m.group(1)
 
 
-def test_a_mock_run_recorded_and_analysed(tmp_path):
+@pytest.mark.parametrize('mode', [[], ['--in-process']], ids=['processes', 'in-process'])
+def test_a_mock_run_recorded_and_analysed(tmp_path, mode):
     bag = tmp_path / 'runs' / 't_I_discrete'
-    run = _run(['rrr_redundancy.testing.run_mock', '--record', str(bag), '--log-dir',
+    run = _run(['rrr_redundancy.testing.run_mock', *mode, '--record', str(bag), '--log-dir',
                 str(tmp_path / 'logs')], 180)
     assert run.returncode == 0, run.stdout + run.stderr
     assert f'recorded: {bag}' in run.stdout
@@ -45,6 +47,8 @@ def test_a_mock_run_recorded_and_analysed(tmp_path):
     for name in ('max translational error', 'max rotational error', 'min abs det A'):
         assert _row(report, name).split(' / ')[1] == _row(run.stdout, name).split(' / ')[1]
     assert _row(report, 'switches').split(' / ') == _row(run.stdout, 'switches').split(' / ')
+    if mode:
+        return
     # a bag is never written over
     again = _run(['rrr_redundancy.testing.run_mock', '--record', str(bag)], 60)
     assert again.returncode == 2

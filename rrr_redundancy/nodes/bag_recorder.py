@@ -17,7 +17,7 @@ from __future__ import annotations
 import importlib
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from rcl_interfaces.msg import ParameterEvent
+from rcl_interfaces.msg import Parameter, ParameterEvent
 from rcl_interfaces.srv import GetParameters, ListParameters
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
@@ -79,10 +79,10 @@ class BagRecorder(ParamNode):
             self.counts[name] = 0
             self.create_subscription(cls, name, self._writer_of(name),
                                      recording_qos(latched), raw=True)
-        self.record_parameters = '/parameter_events' in self.counts
-        self.pending = {n: None for n in nodes} if self.record_parameters else {}
+        # node -> the client of its request in flight (None: to ask); empty when all answered
+        self.pending = {n: None for n in nodes} if '/parameter_events' in self.counts else {}
         self.snapshots = 0
-        self.create_timer(0.2, self.snapshot_parameters)
+        self.snapshot_timer = self.create_timer(0.2, self.snapshot_parameters)
         self.create_timer(1.0, self.publish_diagnostics)
         self.ready = True
 
@@ -95,6 +95,9 @@ class BagRecorder(ParamNode):
 
     def snapshot_parameters(self):
         """Ask every node not snapshotted yet for its parameters (one request at a time)."""
+        if not self.pending:
+            self.snapshot_timer.cancel()      # every node answered
+            return
         for node, step in self.pending.items():
             if step is not None:
                 continue
@@ -116,7 +119,6 @@ class BagRecorder(ParamNode):
             lambda f, n=node, names=names: self._got(n, names, f))
 
     def _got(self, node, names, future):
-        from rcl_interfaces.msg import Parameter
         self.destroy_client(self.pending.pop(node))
         event = ParameterEvent(node=f'/{node}')
         event.stamp = self.get_clock().now().to_msg()
