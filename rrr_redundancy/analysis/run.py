@@ -249,7 +249,9 @@ def _joint_rows(bag: Bag, t0: int, t1: int, problems: List[str]):
     """
     stamps, rows = [], []
     missing = 0
-    for _, raw in bag.messages.get('/joint_states', ()):
+    for t, raw in bag.messages.get('/joint_states', ()):
+        if not t0 - PREVIEW_NS <= t <= t1 + PREVIEW_NS:
+            continue                      # (received far from the run: not decoded)
         try:
             js = joint_state_of(raw)
         except ValueError:
