@@ -14,7 +14,6 @@ from rrr_redundancy.analysis import BagError, read_bag
 from rrr_redundancy.analysis.cli import main as analyze_main
 from rrr_redundancy.recording import BagWriter
 
-rosbags = pytest.importorskip('rosbags')
 
 STRING = 'std_msgs/msg/String'
 JOINTS = 'sensor_msgs/msg/JointState'

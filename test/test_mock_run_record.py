@@ -13,9 +13,6 @@ import sys
 
 import pytest
 
-pytest.importorskip('rosbags')
-pytest.importorskip('mcap_ros2')
-
 
 def _run(args, timeout):
     env = dict(os.environ, MPLBACKEND='Agg')

@@ -20,8 +20,6 @@ from conftest import close_session, make_session, start_suite
 import pytest
 from rrr_redundancy.recording import DATA_PLANE
 
-pytest.importorskip('rosbags')
-pytest.importorskip('mcap_ros2')
 
 DURATION = 1.5
 HERE = Path(__file__).resolve().parent
