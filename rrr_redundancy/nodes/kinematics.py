@@ -7,7 +7,9 @@ starts a run only once kinematics subscribes); publishes /actuator_trajectory
 (JointTrajectory ``theta_1..3, delta``: positions, velocities and accelerations on the same
 times) after the checks of :class:`rrr_redundancy.runtime.trajectory_gate.TrajectoryGate`,
 /actuator_setpoints (JointState, the setpoint in effect at ``monitor_rate_hz``, for people
-and tests) and /diagnostics.
+and tests), ~/commanded_end (JointState, transient local: the last point of what it sent,
+stamped with its time, where the controller holds once that runs out; the manager's
+approach moves start there) and /diagnostics.
 
 A refused trajectory is not published; the trajectory in effect is replaced by a smooth stop
 along its own path (``smooth_stop``, over ``stop_ramp_time``) and the refusal is reported.
@@ -24,7 +26,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from .common import finite_list, ParamNode, run, STREAM_QOS, TRAJECTORY_QOS
+from .common import COMMANDED_END_QOS, finite_list, ParamNode, run, STREAM_QOS, TRAJECTORY_QOS
 from ..config import config_file
 from ..mechanism import Mechanism
 from ..runtime.messages import joint_state_bytes, trajectory_bytes, trajectory_samples
@@ -88,6 +90,7 @@ class Kinematics(ParamNode):
         self.traj_pub = self.create_publisher(JointTrajectory, '/actuator_trajectory',
                                               TRAJECTORY_QOS)
         self.pub = self.create_publisher(JointState, '/actuator_setpoints', STREAM_QOS)
+        self.end_pub = self.create_publisher(JointState, '~/commanded_end', COMMANDED_END_QOS)
         self.task_sub = None              # from the first /joint_states on (on_joints)
         self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS,
                                  raw=True)      # only its arrival counts here
@@ -174,6 +177,8 @@ class Kinematics(ParamNode):
                 self.retry_timer.reset()
             return
         self.traj_pub.publish(trajectory_bytes(JOINT_NAMES, out.t_ns, out.q, out.v, out.a))
+        self.end_pub.publish(joint_state_bytes(JOINT_NAMES, out.q[-1], out.v[-1],
+                                               int(out.t_ns[-1])))
         self.published += 1
         self.samples_published += len(out.t_ns)
 
