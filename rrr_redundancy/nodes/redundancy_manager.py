@@ -2,7 +2,9 @@
 redundancy_manager: runs the selected strategy's plan on the planned trajectory.
 
 Subscribes /planned_vertices (the exact trajectory), /ee_trajectory (the planner's poses and
-motion times ahead), /trajectory_planner/state and /joint_states (measured delta); publishes
+motion times ahead), /trajectory_planner/state, /joint_states (measured delta, and the
+thetas for the approach moves) and /kinematics/commanded_end (latched: where the controller
+holds, where an approach starts); publishes
 /task_trajectory (JointTrajectory ``x, y, phi, delta``: every /ee_trajectory forwarded with
 the delta of each sample, and a replacement from ``lead_time`` ahead whenever delta's
 schedule changes), /redundancy_manager/state (transient_local) and /diagnostics; calls
@@ -28,6 +30,7 @@ from __future__ import annotations
 import collections
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
+import dataclasses
 import math
 import multiprocessing
 import time
@@ -40,12 +43,14 @@ from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from .common import LATCHED_QOS, ParamNode, PATH_QOS, run, STREAM_QOS, TRAJECTORY_QOS
+from .common import (COMMANDED_END_QOS, finite_list, LATCHED_QOS, ParamNode, PATH_QOS, run,
+                     STREAM_QOS, TRAJECTORY_QOS)
 from ..actuator import DeltaActuator
 from ..config import config_file
 from ..mechanism import Mechanism
+from ..runtime.approach import ApproachLimits, JOINTS
 from ..runtime.executor import check_strategy, compute, PlanExecutor, PlanResult
-from ..runtime.messages import (joint_state_of, joint_values, trajectory_bytes,
+from ..runtime.messages import (joint_state_of, joint_values, to_ns, trajectory_bytes,
                                 trajectory_from_vertices, trajectory_samples)
 from ..runtime.planner import Chunk
 from ..runtime.planning import worker_init
@@ -95,12 +100,26 @@ class RedundancyManager(ParamNode):
                                      tighten='down')
         lead = self.param('lead_time', 0.045, "a change of delta's schedule starts this long "
                           'after now (s)', 1e-3, 1.0, read_only=True)
+        approach = ApproachLimits(
+            self.param('approach_speed', 0.05, 'the approach move to a start or a reset '
+                       'pose: x, y and delta at most this fast (m/s)', 1e-4, 1.0,
+                       tighten='down'),
+            self.param('approach_angular_speed', 0.5, '... and phi (rad/s)', 1e-3, 10.0,
+                       tighten='down'),
+            self.param('approach_min_time', 0.5, 'the shortest approach (s)', 0.05, 60.0,
+                       tighten='up'),
+            tuple(self.param('approach_start_tolerance', [0.005, 0.005, 0.005, 0.0005],
+                             'theta_1..3 (rad), delta (m): the measured positions this '
+                             'close to the held ones; with nothing sent yet, no approach '
+                             'this close to the start', validator=finite_list(4),
+                             read_only=True)))
         self.mech = Mechanism.from_yaml(path)
         actuator = DeltaActuator.for_mechanism(self.mech, v_max=v_max, a_max=a_max)
         options = StrategyOptions(det_hard=det_hard, det_min=det_min, gamma_max=gamma_max)
         self.ex = PlanExecutor(self.mech, actuator, strategy, options, tol, vtol, count,
                                timeout, state_timeout, planner_timeout,
-                               lead_ns=int(round(lead * 1e9)), clock=self.now_ns)
+                               lead_ns=int(round(lead * 1e9)), clock=self.now_ns,
+                               approach=approach)
         self.task_pub = self.create_publisher(JointTrajectory, '/task_trajectory',
                                               TRAJECTORY_QOS)
         self.ex.set_linked(False, self.now_ns())        # until kinematics is matched
@@ -119,6 +138,8 @@ class RedundancyManager(ParamNode):
         self.refused = self.received = self.published = 0
         self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS,
                                  raw=True)
+        self.create_subscription(JointState, '/kinematics/commanded_end',
+                                 self.on_commanded_end, COMMANDED_END_QOS)
         self.in_flight = None
         self.last_state = None
         self.logged = 0
@@ -208,6 +229,11 @@ class RedundancyManager(ParamNode):
                 self.ex.state_timeout = float(p.value)
             elif p.name == 'planner_timeout':
                 self.ex.planner_timeout = float(p.value)
+            elif p.name.startswith('approach_'):
+                key = {'approach_speed': 'speed', 'approach_angular_speed': 'angular_speed',
+                       'approach_min_time': 'min_time'}[p.name]
+                self.ex.approach_limits = dataclasses.replace(self.ex.approach_limits,
+                                                              **{key: float(p.value)})
         return None
 
     def on_vertices(self, msg: Path):
@@ -253,17 +279,24 @@ class RedundancyManager(ParamNode):
                                                np.column_stack([task.pose, task.delta])))
 
     def on_joints(self, msg: bytes):
-        """Take the measured delta (the JointState's bytes)."""
+        """Take the measured delta, and the thetas (the JointState's bytes)."""
         try:
-            vals = joint_values(joint_state_of(msg), ('delta',))
+            vals = joint_values(joint_state_of(msg), JOINTS)
         except ValueError as exc:
             self.get_logger().error(f'/joint_states: {exc}', throttle_duration_sec=1.0)
             return
         if vals is None:
             return
-        self.ex.on_measured(*vals['delta'], self.now_ns())
-        if self.ex.want_grant is not None or self.ex.want_resume:
-            self.after_event()
+        self.ex.on_measured(*vals['delta'], self.now_ns(),
+                            positions=[vals[n][0] for n in JOINTS])
+        if self.ex.want_grant is not None or self.ex.want_resume or self.ex.dirty:
+            self.after_event()      # (dirty: an approach ended, and a move was scheduled)
+
+    def on_commanded_end(self, msg: JointState):
+        """Take where the controller holds when its trajectory runs out (kinematics')."""
+        vals = joint_values(msg, JOINTS)
+        if vals is not None:
+            self.ex.on_commanded_end([vals[n][0] for n in JOINTS], to_ns(msg.header.stamp))
 
     def on_timer(self):
         """Watchdogs; retry; heartbeat."""

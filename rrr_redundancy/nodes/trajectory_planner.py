@@ -240,8 +240,9 @@ class TrajectoryPlanner(ParamNode):
         Edge-triggered: once per episode, so that an explicit resume (the manager's reset,
         or an operator's ~/hold false) is not overridden while the fault state still shows.
         A hold for a silent manager is resumed when its heartbeat comes back executing the
-        run (planning, moving, reconfiguring, settling); while it comes back showing idle or
-        done (it was busy and has not seen the run yet) the hold waits for that. If it comes
+        run (approaching, planning, moving, reconfiguring, settling); while it comes back
+        showing idle or done (it was busy and has not seen the run yet) the hold waits for
+        that. If it comes
         back in a fault (a restarted manager faults when it finds the planner in a run), the
         episode becomes the fault's: only its reset resumes. Phase and hold are read at the
         end of the committed future: what the commands already sent will make them.
@@ -255,8 +256,8 @@ class TrajectoryPlanner(ParamNode):
             why = f'the redundancy manager is in {self.manager_state.split(" |")[0]}'
         silent = self.manager_hold.startswith('no /redundancy')
         if not why:
-            running = self.manager_state.split(' ')[0] in ('planning', 'moving',
-                                                           'reconfiguring', 'settling')
+            running = self.manager_state.split(' ')[0] in (
+                'approaching', 'planning', 'moving', 'reconfiguring', 'settling')
             if self.manager_held and silent and core.held_ahead(now):
                 if not running:
                     return                   # back, but not executing the run yet: wait

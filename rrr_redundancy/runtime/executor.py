@@ -26,6 +26,13 @@ from its start. Protocol (docs/nodes.md):
   could not stop there); a pending strategy change withholds the grant of a vertex where
   delta is at rest, and takes effect there.
 
+* Before the work at a start's vertex 0, or at the vertex (or held pose) of a reset, the
+  executor moves the robot there when it stands elsewhere (``approaching``,
+  :mod:`.approach`): from the end of what kinematics sent, which the controller holds
+  (:meth:`PlanExecutor.on_commanded_end`), or from the measured positions when nothing was
+  sent. The poses forwarded are then the approach's own, while the planner waits. No safe
+  approach: the start, or the reset, is refused with the reason.
+
 Faults (``phase == 'fault'``, with the reason): a plan refused, delta not settled within
 ``settle_timeout``, no measured delta for ``state_timeout`` or no planner trajectory for
 ``planner_timeout`` during a run, or the manager started while the planner was in the middle
@@ -46,6 +53,7 @@ from typing import Callable, Dict, List, NamedTuple, Optional, Tuple
 
 import numpy as np
 
+from .approach import Approach, ApproachError, ApproachLimits, JOINTS, plan_approach
 from .planner import grid_ceil, VERTEX_EPS
 from .planning import compute, PlanRequest, PlanResult, Prediction
 from .timeline import Timeline
@@ -109,6 +117,13 @@ def check_strategy(name: str) -> Optional[str]:
     return None
 
 
+def _joint_gap(a, b) -> np.ndarray:
+    """Return |a - b| (4,) of actuator positions, the thetas' difference wrapped to pi."""
+    d = np.abs(np.asarray(a, dtype=float) - np.asarray(b, dtype=float))
+    d[:3] = np.abs(np.remainder(d[:3] + math.pi, 2.0 * math.pi) - math.pi)
+    return d
+
+
 def _vertex(state: str) -> Tuple[str, Optional[int]]:
     word, _, arg = state.partition(' ')
     return word, int(arg) if arg.strip().lstrip('-').isdigit() else None
@@ -138,7 +153,8 @@ class PlanExecutor:
                  settle_vel_tol: float = 5e-3, settle_count: int = 3,
                  settle_timeout: float = 5.0, state_timeout: float = 0.5,
                  planner_timeout: float = 0.5, lead_ns: int = 45_000_000,
-                 dt_ns: int = 1_000_000, clock: Optional[Callable[[], int]] = None):
+                 dt_ns: int = 1_000_000, clock: Optional[Callable[[], int]] = None,
+                 approach: Optional[ApproachLimits] = None):
         reason = check_strategy(strategy)
         if reason:
             raise ValueError(reason)
@@ -198,6 +214,13 @@ class PlanExecutor:
         self.plan_cache: 'collections.OrderedDict[tuple, PlanResult]' = \
             collections.OrderedDict()
         self._then: Optional[Tuple] = None       # what the answer is for
+        self.approach_limits = approach or ApproachLimits()
+        self.measured_q: Optional[np.ndarray] = None   # (4,) measured theta_1..3, delta
+        self.held_q: Optional[np.ndarray] = None       # (4,) the end of what kinematics sent
+        self.held_ns: Optional[int] = None             # ... and its time (ns)
+        self.away: Optional[str] = None                # why nothing is forwarded between runs
+        self.approach: Optional[Approach] = None       # the latest approach move
+        self.approach_then: Optional[Tuple] = None     # what follows it
 
     def _now(self, now_ns: int) -> int:
         return self.clock() if self.clock is not None else now_ns
@@ -334,13 +357,14 @@ class PlanExecutor:
         self.want_grant = None
         self.want_resume = self.recovering = False
         self._then = None                        # an answer still to come is only kept
+        self.approach_then = None                # (an approach under way goes on to its end)
         word = (self.planner_state or '').split(' ')[0]
         self.want_hold = word in ('running', 'holding', 'waiting_at_vertex')
         self.log.append(f'fault: {reason}')
 
     def check_watchdogs(self, now_ns: int):
         """Fault when the measured delta or the planner's trajectory is silent in a run."""
-        if self.phase in ('reconfiguring', 'settling'):
+        if self.phase in ('approaching', 'reconfiguring', 'settling'):
             self._advance(now_ns)
         if self.phase == 'settling' and self.arrival_ns is not None and \
                 (now_ns - max(self.arrival_ns, self.move.end_ns if self.move else 0)) * 1e-9 \
@@ -348,7 +372,7 @@ class PlanExecutor:
             self._fault(f'delta did not settle at {self.target:.5f} m within '
                         f'{self.settle_timeout:g} s at vertex {self.vertex}')
             return
-        if self.phase not in ('planning', 'reconfiguring', 'settling', 'moving'):
+        if self.phase not in ('approaching', 'planning', 'reconfiguring', 'settling', 'moving'):
             return
         for name, last, timeout in (('/joint_states', self.measured_ns, self.state_timeout),
                                     ('planner trajectory', self.chunk_ns, self.planner_timeout)):
@@ -397,25 +421,153 @@ class PlanExecutor:
         if word == 'waiting_at_vertex' and k is not None:
             self.phase, self.recovering = 'idle', False
             self.segplans = {j: sp for j, sp in self.segplans.items() if j < k}
-            self._at_vertex(k, now_ns, now_ns, replan=True)
+            why = self._approach(self.trajectory.segments[k].pose_at(0.0), now_ns,
+                                 ('vertex', k, True))
+            if why:
+                self._fault(why)
+                return False, f'cannot reset: {why}'
+            if self.phase != 'approaching':
+                self._at_vertex(k, now_ns, now_ns, replan=True)
             self.want_resume = True                   # the planner was held at the fault
             self.log.append(f'reset: fault cleared ({old}); vertex {k} again')
-            return True, f'fault cleared; planning and reconfiguring at vertex {k}'
+            first = f'approaching vertex {k}, then ' if self.phase == 'approaching' else ''
+            return True, f'fault cleared; {first}planning and reconfiguring at vertex {k}'
         if word == 'held' and k is not None and self.future is not None:
             tau = float(self.future.tau[-1])
-            self.phase, self.vertex, self.segment, self.arrival_ns = 'planning', k, k, now_ns
+            why = self._approach(self.future.pose[-1], now_ns, ('held', k, tau))
+            if why:
+                self._fault(why)
+                return False, f'cannot reset: {why}'
             self.log.append(f'reset: fault cleared ({old}); planning from the held pose of '
                             f'segment {k}')
-            self._request_plan(k, self.delta_cmd, ('held', k, tau))
+            if self.phase == 'approaching':
+                return True, 'fault cleared; approaching the held pose, planning, then delta ' \
+                             'to the plan at the held pose, then the planner resumes'
+            self._plan_held(k, tau, now_ns)
             return True, 'fault cleared; planning, then delta to the plan at the held pose, ' \
                          'then the planner resumes'
         self._fault(old)
         return False, f'cannot reset with the planner {self.planner_state!r}'
 
     def commanded_delta(self, now_ns: int) -> float:
-        """Return the delta forwarded for ``now_ns`` (m); the measured one before any."""
+        """
+        Return the delta forwarded for ``now_ns`` (m).
+
+        Before any (a restarted manager): the end of what kinematics sent, else the measured.
+        """
         at = self.sent.at(now_ns)
-        return float(at[1][0]) if at is not None else float(self.measured[0])
+        if at is not None:
+            return float(at[1][0])
+        return float(self.held_q[3] if self.held_q is not None else self.measured[0])
+
+    def _plan_held(self, k: int, tau: float, now_ns: int):
+        """Plan from segment ``k`` for the reset of a hold at motion time ``tau``."""
+        self.phase, self.vertex, self.segment, self.arrival_ns = 'planning', k, k, now_ns
+        self._request_plan(k, self.delta_cmd, ('held', k, tau))
+
+    # ------------------------------------------------------------------ approach
+
+    def on_commanded_end(self, q, stamp_ns: int):
+        """
+        Take the end of what kinematics sent (its ``~/commanded_end``, (4,) rad and m).
+
+        The controller holds it from ``stamp_ns`` on, once its trajectory runs out: an
+        approach starts there, so that its first sample continues what the controller has.
+        """
+        q = np.asarray(q, dtype=float).reshape(-1)
+        if q.shape == (4,) and np.all(np.isfinite(q)):
+            self.held_q, self.held_ns = q.copy(), int(stamp_ns)
+
+    def _stands_away(self, t_ns: int, pose, delta: float) -> Optional[str]:
+        """
+        Return why a sample at ``t_ns`` would jump from where the robot stands, else None.
+
+        Where it stands: the end of what the controller has, once that has run out by
+        ``t_ns`` (before, kinematics' gate judges the join with what is in effect), or the
+        measured positions when nothing was sent; within ``start_tolerance``.
+        """
+        if self.held_q is not None:
+            if self.held_ns is None or self.held_ns >= t_ns:
+                return None
+            ref, what = self.held_q, 'where the controller holds'
+        elif self.measured_q is not None:
+            ref, what = self.measured_q, 'the measured positions'
+        else:
+            return None
+        theta, reach = self.mech.inverse_kinematics(np.asarray(pose, dtype=float), delta)
+        if not np.all(reach):
+            return f'the pose {np.round(pose, 5).tolist()} is unreachable'
+        gap = _joint_gap(ref, np.concatenate([theta, [delta]]))
+        tol = np.asarray(self.approach_limits.start_tolerance)
+        if np.all(gap <= tol):
+            return None
+        j = int(np.argmax(gap / tol))
+        return f"the planner's pose is {gap[j]:.5f} ({JOINTS[j]}) from {what}"
+
+    def _approach(self, pose, now_ns: int, then: Tuple) -> Optional[str]:
+        """
+        Start the approach move to ``pose`` (3,) at the commanded delta, if one is needed.
+
+        From the end of what the controller has (then the measured positions must be within
+        ``start_tolerance`` of it), or, with nothing sent yet, from the measured positions
+        (then none is needed within ``start_tolerance`` of the target: the first command
+        bridges it, as the controller does from its state). Returns why there is no safe
+        approach, else None; ``phase`` is 'approaching' when one started, and ``then`` says
+        what follows its end (:meth:`_approached`). Without any joint positions (tests of
+        delta alone) there is none.
+        """
+        lim = self.approach_limits
+        theta, reach = self.mech.inverse_kinematics(np.asarray(pose, dtype=float),
+                                                    self.delta_cmd)
+        if not np.all(reach):
+            return f'no approach: the pose {np.round(pose, 5).tolist()} is unreachable at ' \
+                   f'delta {self.delta_cmd:.5f} m'
+        target = np.concatenate([theta, [self.delta_cmd]])
+        tol = np.asarray(lim.start_tolerance, dtype=float)
+        meas = self.measured_q
+        if self.held_q is not None:
+            start, source = self.held_q, 'the end of what the controller has'
+            if _joint_gap(start, target).max() <= 1e-9:
+                return None
+            off = _joint_gap(meas, start) if meas is not None else np.zeros(4)
+            if (off > tol).any():
+                j = int(np.argmax(off > tol))
+                return f'no approach: {JOINTS[j]} is measured at {meas[j]:.5f}, not where ' \
+                       f'the controller holds it ({start[j]:.5f}; start tolerance {tol[j]:g})'
+        elif meas is not None:
+            start, source = meas, 'the measured positions'
+            if (_joint_gap(meas, target) <= tol).all():
+                return None
+        else:
+            return None
+        problem = self.problem
+        if problem is None or problem.trajectory is not self.trajectory:
+            problem = Problem(self.mech, self.trajectory, self.actuator, self.options)
+        t0 = grid_ceil(self._now(now_ns) + self.lead_ns, self.dt_ns)
+        try:
+            move = plan_approach(self.mech, start, pose, self.delta_cmd, t0, lim,
+                                 problem.feasible_gamma, problem.sign,
+                                 self.mech.prismatic[0].stroke, self.dt_ns)
+        except ApproachError as exc:
+            return f'no safe approach: {exc}'
+        self.approach, self.approach_then = move, then
+        self.phase, self.vertex, self.move, self.dirty = 'approaching', then[1], None, True
+        gap = move.end - move.start
+        self.log.append(f'approach from {source}: {math.hypot(gap[0], gap[1]) * 1e3:.1f} mm, '
+                        f'{math.degrees(gap[2]):.2f} deg, delta {gap[3] * 1e3:.2f} mm in '
+                        f'{move.duration:.3f} s (min |det A| {move.min_abs_det:.3g})')
+        return None
+
+    def _approached(self, now_ns: int):
+        """After the approach: what it came before (a vertex, or the reset of a hold)."""
+        then, self.approach_then = self.approach_then, None
+        self.log.append(f'approach done (vertex {then[1]})' if then[0] == 'vertex' else
+                        f'approach done (the held pose of segment {then[1]})')
+        if then[0] == 'vertex':
+            self.phase = 'idle'
+            self._at_vertex(then[1], now_ns, now_ns, replan=then[2])
+        else:
+            self._plan_held(then[1], then[2], now_ns)
 
     def _reset_held(self, k: int, tau: float, now_ns: int):
         """After the reset's plan: move delta (pose held) to the plan at the held pose."""
@@ -472,7 +624,12 @@ class PlanExecutor:
                     self.log.append(why)
                 return
             self.passed = -1
-            self._at_vertex(0, now_ns, now_ns)
+            why = self._approach(self.trajectory.segments[0].pose_at(0.0), now_ns,
+                                 ('vertex', 0, False))
+            if why:
+                self._fault(f'start refused: {why}')
+            elif self.phase != 'approaching':
+                self._at_vertex(0, now_ns, now_ns)
 
     def set_linked(self, linked: bool, now_ns: int):
         """
@@ -543,7 +700,9 @@ class PlanExecutor:
         self.arrival_ns = arrival_ns
 
     def _advance(self, now_ns: int):
-        """Go from reconfiguring to settling once the move has ended."""
+        """Go on after an approach, and from reconfiguring to settling, once it has ended."""
+        if self.phase == 'approaching' and now_ns >= self.approach.end_ns:
+            self._approached(now_ns)
         if self.phase == 'reconfiguring' and now_ns >= self.move.end_ns:
             self.delta_cmd = self.move.profile.end
             self._settling(self.arrival_ns)
@@ -770,6 +929,25 @@ class PlanExecutor:
         t, tau, pose = t[:n], tau[:n], pose[:n]
         self.forwarded_until_ns = max(self.forwarded_until_ns, int(t[-1]))
         delta = self.delta_of(t, tau)
+        if self.phase in ('idle', 'done', 'fault'):
+            # not running: nothing that would jump from where the robot stands (the first
+            # bring-up away from the start, a stop short of the vertex the planner waits
+            # at); the start, or the reset, approaches it
+            away = self._stands_away(int(t[0]), pose[0], float(delta[0]))
+            if away and away != self.away:
+                self.log.append(f'nothing forwarded while {self.phase}: {away}; a start or '
+                                f'a reset approaches it')
+            self.away = away
+            if away:
+                return None
+        a = self.approach
+        if a is not None:
+            # the approach's own poses (the planner waits, or is held, meanwhile); it goes
+            # on to its end whatever comes (a fault): it is slow, checked, and stops at rest
+            m = (t < a.end_ns) | (self.phase == 'approaching')
+            if m.any():
+                pose = pose.copy()
+                pose[m], delta[m] = a.at(t[m])
         self.sent.add(t, delta)
         return TaskChunk(t, pose, delta)
 
@@ -797,8 +975,15 @@ class PlanExecutor:
         """Return the replacement to publish after a change of delta's schedule, if any."""
         return self.task(now_ns, own=True) if self.dirty else None
 
-    def on_measured(self, delta: float, velocity: float, now_ns: int):
-        """Take a measured delta (from /joint_states); may ask to grant the vertex."""
+    def on_measured(self, delta: float, velocity: float, now_ns: int, positions=None):
+        """
+        Take a measured delta (from /joint_states); may ask to grant the vertex.
+
+        ``positions`` (4,): theta_1..3 (rad) and delta (m) of the same message, for the
+        approach moves.
+        """
+        if positions is not None:
+            self.measured_q = np.asarray(positions, dtype=float).reshape(4)
         if self.measured is None and self.phase in ('idle', 'done'):
             self.delta_cmd = self.target = float(delta)   # command what the robot has
             self.log.append(f'measured delta {delta:.5f} m taken as the commanded one')
@@ -888,7 +1073,7 @@ class PlanExecutor:
     @property
     def state(self) -> str:
         """Return the state string of /redundancy_manager/state."""
-        if self.phase in ('planning', 'reconfiguring', 'settling'):
+        if self.phase in ('approaching', 'planning', 'reconfiguring', 'settling'):
             head = f'{self.phase} {self.vertex}'
         elif self.phase == 'moving':
             head = f'moving {self.segment}'
