@@ -49,7 +49,7 @@ mock_driver:
     controller: joint_trajectory_controller   # takes /<controller>/joint_trajectory
     update_rate_hz: 1000.0         # the simulated controller_manager
     joint_states_rate_hz: 100.0    # the broadcaster; the updates run in batches of a period
-    initial_pose: [0.6, 0.34641016151377546, 0.0]
+    initial_pose: [0.39345, 0.66923, 0.0]   # where t_I (the default trajectory) starts
     initial_delta: 0.0
     v_max: [20.0, 20.0, 20.0, 3.0]
     a_max_delta: 20.0              # m/s^2, the hardware's (the plans use 15)

@@ -64,7 +64,7 @@ class MockDriver(ParamNode):
             'start_at_first_command', True, 'put the actuators at the first trajectory point '
             'received (the robot stands at the start pose); false: at initial_pose',
             read_only=True)
-        pose0 = self.param('initial_pose', [0.6, 0.34641016151377546, 0.0], 'pose (x m, y m, '
+        pose0 = self.param('initial_pose', [0.39345, 0.66923, 0.0], 'pose (x m, y m, '
                            'phi rad) the actuators start at (IK), unless '
                            'start_at_first_command', validator=finite_list(3), read_only=True)
         delta0 = self.param('initial_delta', 0.0, 'delta (m) at start', -1.0, 1.0,
