@@ -106,6 +106,13 @@ def test_every_message_of_the_bag_is_read_back_by_the_other_library(recorded):
     assert {'kinematics', 'mock_driver'} <= set(params)
 
 
+def _every_measurement_of_the_motion(m, s):
+    """Assert that both summaries pair every 100 Hz measurement of the same motion."""
+    assert m.duration == pytest.approx(s.duration, abs=1e-9)
+    for n in (m.matched, s.matched):
+        assert n >= 100 * s.duration - 2, (m.matched, s.matched, s.duration)
+
+
 def _same_as_the_monitor(analysis, recorded):
     s, p = recorded['summary'], recorded['prediction']
     assert len(analysis.runs) == 1, analysis.problems
@@ -113,9 +120,11 @@ def _same_as_the_monitor(analysis, recorded):
     assert run.completed and run.strategy == 'discrete' and run.fault == ''
     m = run.summary
     assert m.switches == s.switches
-    # the run's bounds: the start and done states as received (the monitor: its own start
-    # call, and 0.5 s after done): a few measurements at rest more or less
-    assert abs(m.matched - s.matched) <= 0.05 * s.matched, (m.matched, s.matched)
+    # the run's bounds differ: the bag's are the start and done states as the recorder
+    # received them (late when the recorder's process waited for a core), the monitor's its
+    # own start call and 0.5 s after done; so do the measurements at rest outside the
+    # motion. Both hold every measurement of the motion itself
+    _every_measurement_of_the_motion(m, s)
     assert m.reconfiguration_time == pytest.approx(s.reconfiguration_time, abs=1e-9)
     assert (m.max_dxy, m.max_dphi) == (s.max_dxy, s.max_dphi)
     assert m.min_abs_det_a == s.min_abs_det_a
@@ -232,6 +241,6 @@ def test_joint_states_stamped_off_the_grid_are_paired_with_the_setpoint_in_effec
     run = analyze_bag(str(tmp_path / 'off')).runs[0]
     s = recorded['summary']
     assert run.measured_from == 'forward kinematics of /joint_states'
-    assert abs(run.summary.matched - s.matched) <= 0.05 * s.matched
+    _every_measurement_of_the_motion(run.summary, s)
     assert run.summary.max_dxy == pytest.approx(s.max_dxy, rel=1e-6, abs=1e-9)
     assert run.summary.max_dphi == pytest.approx(s.max_dphi, rel=1e-6, abs=1e-9)
