@@ -240,12 +240,13 @@ def _measured_poses(bag: Bag, mech, task, joints, t0: int, t1: int):
     return js_t, np.asarray(pose, dtype=float).reshape(-1, 3), source
 
 
-def _joint_rows(bag: Bag, t0: int, t1: int, problems: List[str]):
+def _joint_rows(bag: Bag, t0: int, t1: int, problems: List[str], names=JOINT_NAMES):
     """
     Return (stamps (n,) int64 ns, (n, 8) theta_1..3, delta, then their velocities).
 
-    Velocities NaN where the message has none; messages without the four actuators or with
-    a non-finite position are left out and counted in ``problems``.
+    ``names``: the bed's names of the four (the manager's ``joint_names``). Velocities NaN
+    where the message has none; messages without the four actuators or with a non-finite
+    position are left out and counted in ``problems``.
     """
     stamps, rows = [], []
     missing = 0
@@ -260,7 +261,7 @@ def _joint_rows(bag: Bag, t0: int, t1: int, problems: List[str]):
         if not t0 <= js.stamp_ns <= t1:
             continue
         try:
-            idx = [js.name.index(n) for n in JOINT_NAMES]
+            idx = [js.name.index(n) for n in names]
         except ValueError:
             missing += 1
             continue
@@ -269,7 +270,7 @@ def _joint_rows(bag: Bag, t0: int, t1: int, problems: List[str]):
         stamps.append(js.stamp_ns)
         rows.append(pos + vel)
     if missing:
-        problems.append(f'/joint_states: {missing} message(s) without {list(JOINT_NAMES)}: '
+        problems.append(f'/joint_states: {missing} message(s) without {list(names)}: '
                         f'left out')
     st = np.array(stamps, dtype=np.int64)
     a = np.array(rows, dtype=float).reshape(-1, 8)
@@ -445,7 +446,8 @@ def _analyze_run(bag, index, t0, t1, done, planner_states, manager_states, param
     lo = t0 - BEFORE_START_NS
     for tl in (rec.poses, rec.task, rec.commands):
         _clip(tl, lo, t1)
-    joints = _joint_rows(bag, lo, t1, problems)
+    names = params.get('redundancy_manager', {}).get('joint_names') or JOINT_NAMES
+    joints = _joint_rows(bag, lo, t1, problems, tuple(names))
     js_t, js = joints
     m_t, m_pose, source = _measured_poses(bag, mech, rec.task, joints, lo, t1)
     rec.measured = [(t, *p) for t, p in zip(m_t.tolist(), m_pose.tolist())]

@@ -29,7 +29,9 @@ from trajectory_msgs.msg import JointTrajectory
 from .common import COMMANDED_END_QOS, finite_list, ParamNode, run, STREAM_QOS, TRAJECTORY_QOS
 from ..config import config_file
 from ..mechanism import Mechanism
-from ..runtime.messages import joint_state_bytes, trajectory_bytes, trajectory_samples
+from ..runtime.joint_map import check_joint_names, JointReader
+from ..runtime.messages import (joint_state_bytes, joint_state_of, trajectory_bytes,
+                                trajectory_samples)
 from ..runtime.planner import grid_ceil
 from ..runtime.sending import Sender
 from ..runtime.trajectory_gate import JOINT_NAMES, smooth_stop, TrajectoryGate
@@ -77,6 +79,11 @@ class Kinematics(ParamNode):
                                         f'{SAFETY_PERIOD_NS // 1_000_000} ms, so keep it at '
                                         f'least that much longer than lead_time', 1e-3,
                                         1.0, tighten='up') * 1e9)
+        self.joints = JointReader(self.param(
+            'joint_names', list(JOINT_NAMES), "the test bed's names of theta_1, theta_2, "
+            'theta_3, delta (in this order) in /joint_states: only a message with all four '
+            'and finite positions feeds the state watchdog', validator=check_joint_names,
+            read_only=True))
         self.state_dog = Watchdog(self.param(
             'state_timeout', 1.0, 'stop (and refuse every trajectory) when /joint_states is '
             'silent this long (s)', 1e-3, 60.0, tighten='down'))
@@ -93,7 +100,7 @@ class Kinematics(ParamNode):
         self.end_pub = self.create_publisher(JointState, '~/commanded_end', COMMANDED_END_QOS)
         self.task_sub = None              # from the first /joint_states on (on_joints)
         self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS,
-                                 raw=True)      # only its arrival counts here
+                                 raw=True)      # (its four positions, for the watchdog)
         self.last_error_ns = self.last_log_ns = self.last_refusal_ns = 0
         self.log_refused = 0
         self.received = self.published = self.refused = self.stops = 0
@@ -207,6 +214,11 @@ class Kinematics(ParamNode):
         seconds apart; a run started before this pair matched would time out settling.
         """
         now = self.now_ns()
+        try:
+            self.joints.read(joint_state_of(msg), now)
+        except ValueError as exc:         # not a state of these actuators: no watchdog food
+            self.get_logger().error(f'/joint_states refused: {exc}', throttle_duration_sec=1.0)
+            return
         if self.state_dog.expired(now) and self.state_dog.last is not None:
             self.sender.forget()          # the controller may have restarted: it has nothing
         self.state_dog.feed(now)

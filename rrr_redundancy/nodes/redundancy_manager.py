@@ -50,6 +50,7 @@ from ..config import config_file
 from ..mechanism import Mechanism
 from ..runtime.approach import ApproachLimits, JOINTS
 from ..runtime.executor import check_strategy, compute, PlanExecutor, PlanResult
+from ..runtime.joint_map import check_joint_names, JointReader
 from ..runtime.messages import (joint_state_of, joint_values, to_ns, trajectory_bytes,
                                 trajectory_from_vertices, trajectory_samples)
 from ..runtime.planner import Chunk
@@ -100,6 +101,10 @@ class RedundancyManager(ParamNode):
                                      tighten='down')
         lead = self.param('lead_time', 0.045, "a change of delta's schedule starts this long "
                           'after now (s)', 1e-3, 1.0, read_only=True)
+        self.joints = JointReader(self.param(
+            'joint_names', list(JOINTS), "the test bed's names of theta_1, theta_2, theta_3, "
+            'delta (in this order) in /joint_states', validator=check_joint_names,
+            read_only=True))
         approach = ApproachLimits(
             self.param('approach_speed', 0.05, 'the approach move to a start or a reset '
                        'pose: x, y and delta at most this fast (m/s)', 1e-4, 1.0,
@@ -279,16 +284,16 @@ class RedundancyManager(ParamNode):
                                                np.column_stack([task.pose, task.delta])))
 
     def on_joints(self, msg: bytes):
-        """Take the measured delta, and the thetas (the JointState's bytes)."""
+        """Take the measured delta, and the thetas (the JointState's bytes, by joint_names)."""
+        now = self.now_ns()
         try:
-            vals = joint_values(joint_state_of(msg), JOINTS)
+            r = self.joints.read(joint_state_of(msg), now)
         except ValueError as exc:
-            self.get_logger().error(f'/joint_states: {exc}', throttle_duration_sec=1.0)
+            self.get_logger().error(f'/joint_states refused: {exc}', throttle_duration_sec=1.0)
             return
-        if vals is None:
-            return
-        self.ex.on_measured(*vals['delta'], self.now_ns(),
-                            positions=[vals[n][0] for n in JOINTS])
+        # (a velocity the hardware does not give is derived, NaN until it can be: not settled)
+        self.ex.on_measured(float(r.position[3]), float(r.velocity[3]), now,
+                            positions=r.position)
         if self.ex.want_grant is not None or self.ex.want_resume or self.ex.dirty:
             self.after_event()      # (dirty: an approach ended, and a move was scheduled)
 
