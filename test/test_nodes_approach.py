@@ -1,8 +1,8 @@
 """
 The approach move over the real middleware: the mock stands 5 cm and 20 deg from the start.
 
-The mock driver starts at its ``initial_pose`` and never where the first command is
-(``start_at_first_command: false``). The manager moves the robot to the trajectory's first
+The mock driver starts at its ``initial_pose``, never where the first command is. The
+manager moves the robot to the trajectory's first
 pose before vertex 0, from the measured positions (nothing was sent yet), and the run
 follows; the commands begin at the measured positions, without a jump, and nothing is
 refused, rejected or beyond the mock's limits.
@@ -28,7 +28,7 @@ def suite(ros_context, process_group):
     v0 = traj.vertices[0]
     away = [float(v0[0]) + OFFSET[0], float(v0[1]) + OFFSET[1], OFFSET[2]]
     start_suite(process_group, DURATION,
-                mock={'initial_pose': away, 'start_at_first_command': False})
+                mock={'initial_pose': away})
     session = make_session(ros_context, process_group, record_commands=True)
     try:
         # (not wait_ready: nothing is forwarded while the robot stands away from the start)

@@ -177,6 +177,8 @@ def test_no_run_starts_before_kinematics_subscribes(ros_context, tmp_path):
 
 def test_mock_driver_killed_mid_trajectory(suite):
     """Watchdogs hold, manager faults; after the driver is back nothing moves until reset."""
+    from rrr_redundancy.config import config_file
+    from rrr_redundancy.mechanism import Mechanism
     session, group = suite
     _start_and_wait_for(session, 'running 1')
     t_kill = _now(session)
@@ -192,15 +194,18 @@ def test_mock_driver_killed_mid_trajectory(suite):
     # what the actuators are told: at rest within the watchdog, the hold ramp and a stop ramp
     assert _still_tl(session.mon.rec.commands, t_kill + 1_300 * MS) <= 1e-12
     held = session.mon.rec.commands.values[-1]
-    group.start('mock_driver', _mock_params())             # the driver is back
+    # the driver is back, with the robot standing at the held setpoint (its encoders)
+    mech = Mechanism.from_yaml(config_file('mechanism.yaml'))
+    pose = mech.forward_kinematics(held[:3], held[3], guess=session.mon.rec.measured[-1][1:])
+    group.start('mock_driver', {**_mock_params(), 'initial_pose': [float(v) for v in pose],
+                                'initial_delta': float(held[3])})
     t_back = _now(session)
 
     def at_held():
         p = session.mon.rec.positions
         return p and p[-1][0] > t_back and np.max(np.abs(np.array(p[-1][1:]) - held)) < 1e-3
-    # the new mock starts at its initial pose; kinematics sends the trajectory in effect
-    # again to a controller back from silence, and the mock takes its first point as where
-    # the robot stands (start_at_first_command); from then on nothing may move
+    # kinematics sends the trajectory in effect again to a controller back from silence;
+    # from then on nothing may move
     session.spin_until(at_held, 20.0, 'the new driver at the held setpoint')
     t_up = session.mon.rec.positions[-1][0]
     session.spin_for(1.5)

@@ -9,7 +9,10 @@ last commanded state, ``interpolate_from_desired_state``), sampled at ``update_r
 (default 1 kHz, in batches of one /joint_states period) and followed by the actuators within
 their limits (:class:`rrr_redundancy.runtime.mock.MockActuators`). Publishes /joint_states
 (measured, quantized positions and velocities) at ``joint_states_rate_hz`` (100 Hz, the
-broadcaster at the controller_manager's default update rate), /ee_pose_measured (local FK of
+broadcaster at the controller_manager's default update rate) in the shapes of a real
+``joint_state_broadcaster`` when asked: the bed's names (``joint_names``, which its JTC
+takes too), in any order and with extra joints at 0 (``broadcast_joints``), NaN velocities
+(``velocity_interface: false``) and NaN efforts; /ee_pose_measured (local FK of
 the measured positions from the previous pose), /mechanism_markers and /diagnostics, with
 the count of trajectories that arrived after their first point ("late") and their lead
 times. Faults by parameters: fault_drop_commands, fault_command_delay, fault_stuck_joint.
@@ -21,20 +24,21 @@ import collections
 import math
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from geometry_msgs.msg import Point, PoseStamped
+from geometry_msgs.msg import PoseStamped
 import numpy as np
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import MarkerArray
 
 from .common import finite_list, ParamNode, run, STREAM_QOS, TRAJECTORY_QOS
+from .markers import mechanism_markers
 from ..config import config_file
 from ..mechanism import Mechanism
+from ..runtime.joint_map import check_joint_names
 from ..runtime.jtc import ActiveTrajectory, to_controller_order, validate
-from ..runtime.messages import as_arrays, from_ns, joint_state_bytes, pose_bytes
-from ..runtime.mock import (follow_pose, mechanism_points, MockActuators, nearest_assembly,
-                            RESOLUTION, singularity_colour)
+from ..runtime.messages import as_arrays, FRAME, joint_state_bytes, pose_bytes
+from ..runtime.mock import MeasuredPose, MockActuators, RESOLUTION
 from ..runtime.trajectory_gate import JOINT_NAMES
 
 
@@ -60,13 +64,10 @@ class MockDriver(ParamNode):
         self.from_desired = self.param(
             'interpolate_from_desired_state', True, 'JTC parameter: a new trajectory starts '
             'from the last command (true) or the measured state', read_only=True)
-        self.start_at_first = self.param(
-            'start_at_first_command', True, 'put the actuators at the first trajectory point '
-            'received (the robot stands at the start pose); false: at initial_pose',
-            read_only=True)
         pose0 = self.param('initial_pose', [0.39345, 0.66923, 0.0], 'pose (x m, y m, '
-                           'phi rad) the actuators start at (IK), unless '
-                           'start_at_first_command', validator=finite_list(3), read_only=True)
+                           'phi rad) the actuators start at (IK): where the robot stands, '
+                           'whatever it is commanded', validator=finite_list(3),
+                           read_only=True)
         delta0 = self.param('initial_delta', 0.0, 'delta (m) at start', -1.0, 1.0,
                             read_only=True)
         v_max = self.param('v_max', [20.0, 20.0, 20.0, 3.0], 'velocity limits (rad/s, m/s)',
@@ -81,8 +82,24 @@ class MockDriver(ParamNode):
                            validator=finite_list(4), read_only=True)
         res = self.param('resolution', list(RESOLUTION), 'quantization of the measured '
                          'positions (rad, m)', validator=finite_list(4), read_only=True)
+        self.frame_id = self.param('frame_id', FRAME, 'frame of /ee_pose_measured and the '
+                                   'markers', read_only=True)
         self.markers_rate = self.param('markers_rate_hz', 10.0, '/mechanism_markers rate '
                                        '(Hz), 0 = off', 0.0, 100.0, read_only=True)
+        self.names = tuple(self.param(
+            'joint_names', list(JOINT_NAMES), 'the names of theta_1, theta_2, theta_3, delta '
+            '(in this order) in its JTC and in /joint_states', validator=check_joint_names,
+            read_only=True))
+        shown = list(self.param(
+            'broadcast_joints', [''], "joint_state_broadcaster's names in /joint_states, in "
+            'its order: every one of joint_names, and extra joints published at 0 ([""] = '
+            'joint_names)', read_only=True,
+            validator=lambda v: None if list(v) == [''] or (
+                set(self.names) <= set(v) and len(set(v)) == len(v) and all(v)) else
+            f'must hold every one of joint_names {list(self.names)} once, got {list(v)}'))
+        velocity = self.param('velocity_interface', True, 'the hardware exports velocity '
+                              '(false: NaN velocities, as joint_state_broadcaster writes)',
+                              read_only=True)
         self.param('fault_drop_commands', False, 'ignore every trajectory')
         self.param('fault_command_delay', 0.0, 'take trajectories over this late (s)', 0.0,
                    10.0)
@@ -94,7 +111,11 @@ class MockDriver(ParamNode):
         if not ok.all():
             raise ValueError(f'initial_pose {pose0} is unreachable at delta {delta0}')
         self.act = MockActuators([*theta0, delta0], lower, upper, v_max, a_max, res)
-        self.jtc = ActiveTrajectory(JOINT_NAMES)
+        self.jtc = ActiveTrajectory(self.names)
+        self.shown = tuple(self.names if shown == [''] else shown)
+        self.shown_index = np.array([self.names.index(n) if n in self.names else -1
+                                     for n in self.shown])
+        self.velocity = bool(velocity)
         self.period_ns = int(round(1e9 / update))
         self.dt = self.period_ns * 1e-9
         self.tick_ns = None                    # last update tick simulated
@@ -104,9 +125,7 @@ class MockDriver(ParamNode):
         self.pending = collections.deque()     # (take-over time, TrajectoryArrays)
         self.drop = False
         self.delay_ns = 0
-        self.pose = tuple(pose0)
-        self.q_pose = self.act.measured()      # actuator positions of self.pose
-        self.fk_failures = 0
+        self.tracker = MeasuredPose(self.mech, self.act.measured(), pose0)   # FK follower
         self.stats_reset()
         self.js_pub = self.create_publisher(JointState, '/joint_states', STREAM_QOS)
         self.pose_pub = self.create_publisher(PoseStamped, '/ee_pose_measured', STREAM_QOS)
@@ -121,6 +140,17 @@ class MockDriver(ParamNode):
         self.apply_parameters([self.get_parameter(n) for n in (
             'fault_drop_commands', 'fault_command_delay', 'fault_stuck_joint')])
         self.ready = True
+
+    def joint_state(self, q, stamp_ns: int) -> bytes:
+        """Return /joint_states of positions ``q`` (4,) in the broadcaster's shape."""
+        i = self.shown_index
+        pos = np.where(i >= 0, np.asarray(q)[i], 0.0)
+        vel = np.where(i >= 0, self.act.vel[i], 0.0) if self.velocity else \
+            np.full(len(i), math.nan)
+        if self.shown == self.names and self.velocity:
+            return joint_state_bytes(self.names, pos, vel, stamp_ns)
+        return joint_state_bytes(self.shown, pos, vel, stamp_ns,
+                                 efforts=np.full(len(i), math.nan))
 
     def stats_reset(self):
         """Reset the counters and the lead-time statistics."""
@@ -155,7 +185,7 @@ class MockDriver(ParamNode):
             return
         try:
             traj = as_arrays(msg)
-            why = validate(traj, JOINT_NAMES, now, self.allow_moving_end)
+            why = validate(traj, self.names, now, self.allow_moving_end)
         except ValueError as exc:
             why = str(exc)
         if why:
@@ -163,22 +193,12 @@ class MockDriver(ParamNode):
             self.last_rejection = why
             self.get_logger().error(f'trajectory rejected: {why}', throttle_duration_sec=1.0)
             return
-        traj = to_controller_order(traj, JOINT_NAMES)
+        traj = to_controller_order(traj, self.names)
         first = (traj.stamp_ns or now) + int(traj.time_from_start_ns[0])
         lead = (first - now) * 1e-6
         self.leads.append(lead)
         if lead < 0.0:
             self.late += 1
-        if self.start_at_first:
-            self.start_at_first = False
-            q = traj.positions[0]
-            pose = self.assembly_of(q)
-            if pose is not None:
-                self.pose = pose
-            self.act.reset(q)
-            self.command = np.array(q, dtype=float)
-            self.q_pose = self.act.measured()
-            self.get_logger().info(f'actuators start at the first point {q.tolist()}')
         self.accepted += 1
         self.pending.append((now + self.delay_ns, traj))
 
@@ -206,18 +226,10 @@ class MockDriver(ParamNode):
             self.tick_ns = int(ticks[-1])
         q = self.act.measured()
         stamp = self.tick_ns if self.tick_ns is not None else now   # the update measured
-        self.js_pub.publish(joint_state_bytes(JOINT_NAMES, q, self.act.vel, stamp))
-        moved = bool(np.any(q != self.q_pose))
-        pose = follow_pose(self.mech, self.q_pose, q, self.pose) if moved else self.pose
-        if pose is None:
-            pose = self.fk_fallback(q)
-            if pose is None:
-                self.fk_failures += 1       # no assembly (inconsistent while slewing)
-                return
-        self.pose = tuple(float(v) for v in pose)
-        self.q_pose = q.copy()
-        if self.pose_pub.get_subscription_count():      # a stream for people and tests
-            self.pose_pub.publish(pose_bytes(self.pose, stamp))
+        self.js_pub.publish(self.joint_state(q, stamp))
+        pose = self.tracker.update(q)
+        if pose is not None and self.pose_pub.get_subscription_count():   # people, tests
+            self.pose_pub.publish(pose_bytes(pose, stamp, self.frame_id))
 
     def _take_over(self, tick_ns: int):
         _, traj = self.pending.popleft()
@@ -242,64 +254,13 @@ class MockDriver(ParamNode):
         self.command_acc = np.where(np.isfinite(a), a, 0.0)
         self.tick_ns = int(ticks[-1])
 
-    def assembly_of(self, q):
-        """
-        Return the pose of the actuator positions q nearest the current pose estimate.
-
-        Among the assembly modes whose IK in the mechanism's working mode gives q back
-        (several can), the one nearest ``self.pose``; None if there is none.
-        """
-        def gives_q_back(m):
-            theta, ok = self.mech.inverse_kinematics(m, float(q[3]))
-            return ok.all() and max(abs(math.remainder(a - b, 2 * math.pi))
-                                    for a, b in zip(theta, q[:3])) <= 1e-6
-        return nearest_assembly(self.mech, q, self.pose, gives_q_back)
-
-    def fk_fallback(self, q):
-        """Return the assembly mode nearest the previous pose on its side of the loci, or None."""
-        # the assembly mode of the robot: the side of the type-2 loci where it was
-        sign = math.copysign(1.0, self.mech.det_a(self.pose, float(self.q_pose[3])))
-        return nearest_assembly(self.mech, q, self.pose,
-                                lambda m: self.mech.det_a(m, float(q[3])) * sign > 0.0)
-
     def publish_markers(self):
         """Publish links, platform, rail and carriage, coloured by closeness to type 2."""
         if not self.marker_pub.get_subscription_count():    # nobody looks: nothing built
             return
-        q = self.act.measured()
-        g, m, p = mechanism_points(self.mech, q[:3], float(q[3]), self.pose)
-        det = self.mech.det_a(self.pose, float(q[3]))
-        r, gg, b = singularity_colour(abs(det) if math.isfinite(det) else math.nan)
-        stamp = from_ns(self.now_ns())
-        arr = MarkerArray()
-
-        def marker(mid, kind, ns, scale, colour):
-            mk = Marker()
-            mk.header.frame_id = 'base'
-            mk.header.stamp = stamp
-            mk.ns, mk.id, mk.type, mk.action = ns, mid, kind, Marker.ADD
-            mk.pose.orientation.w = 1.0
-            mk.scale.x = mk.scale.y = mk.scale.z = scale
-            mk.color.r, mk.color.g, mk.color.b = colour
-            mk.color.a = 1.0
-            arr.markers.append(mk)
-            return mk
-
-        links = marker(0, Marker.LINE_LIST, 'links', 0.01, (r, gg, b))
-        for i in range(3):
-            links.points += [Point(x=g[i][0], y=g[i][1]), Point(x=m[i][0], y=m[i][1]),
-                             Point(x=m[i][0], y=m[i][1]), Point(x=p[i][0], y=p[i][1])]
-        plat = marker(1, Marker.LINE_STRIP, 'platform', 0.01, (r, gg, b))
-        plat.points = [Point(x=p[i % 3][0], y=p[i % 3][1]) for i in range(4)]
-        rail = marker(2, Marker.LINE_LIST, 'rail', 0.005, (0.5, 0.5, 0.5))
-        for pa in self.mech.prismatic:
-            g0 = self.mech.base_joints[pa.chain - 1]
-            ux, uy = pa.direction
-            rail.points += [Point(x=g0[0] + pa.stroke[0] * ux, y=g0[1] + pa.stroke[0] * uy),
-                            Point(x=g0[0] + pa.stroke[1] * ux, y=g0[1] + pa.stroke[1] * uy)]
-            car = marker(3, Marker.CUBE, 'carriage', 0.04, (0.2, 0.2, 0.8))
-            car.pose.position.x, car.pose.position.y = (float(v) for v in g[pa.chain - 1])
-        self.marker_pub.publish(arr)
+        self.marker_pub.publish(mechanism_markers(self.mech, self.act.measured(),
+                                                  self.tracker.pose, self.now_ns(),
+                                                  self.frame_id))
 
     def publish_diagnostics(self):
         """Publish the driver's diagnostics."""
@@ -318,7 +279,7 @@ class MockDriver(ParamNode):
             'trajectories_rejected': self.rejected, 'last_rejection': self.last_rejection,
             'late': self.late, 'lead_ms_p1': pct(0.01), 'lead_ms_p50': pct(0.5),
             'lead_ms_min': float(leads[0]) if leads is not None else math.nan,
-            'limit_events': a.limit_events, 'fk_failures': self.fk_failures,
+            'limit_events': a.limit_events, 'fk_failures': self.tracker.failures,
             'fault_drop_commands': self.drop, 'fault_command_delay': self.delay_ns * 1e-9,
             'fault_stuck_joint': '' if a.stuck is None else JOINT_NAMES[a.stuck],
             'positions': [round(v, 9) for v in a.measured().tolist()]})

@@ -160,10 +160,11 @@ def joint_state(names: Sequence[str], positions, velocities=None, stamp_ns: int 
 
 
 def joint_state_bytes(names: Sequence[str], positions, velocities=None, stamp_ns: int = 0,
-                      frame: str = '') -> bytes:
+                      frame: str = '', efforts=None) -> bytes:
     """Return the serialized JointState of :func:`joint_state` (for ``Publisher.publish``)."""
     return encode_joint_state(stamp_ns, frame, names, positions,
-                              () if velocities is None else velocities)
+                              () if velocities is None else velocities,
+                              () if efforts is None else efforts)
 
 
 def joint_state_of(msg) -> JointStateArrays:

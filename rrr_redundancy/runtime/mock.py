@@ -202,3 +202,37 @@ def singularity_colour(abs_det_a: float, good: float = 0.1):
         return (1.0, 0.0, 0.0)
     f = min(max(abs_det_a / good, 0.0), 1.0)
     return (1.0 - f, f, 0.0)
+
+
+class MeasuredPose:
+    """
+    The platform pose of measured actuator positions, followed from one reading to the next.
+
+    The pose of the mock and of the bed's visualizer: :func:`follow_pose` from the pose of
+    the previous positions; when the continuation fails (a motion that left the workspace
+    between two readings), the assembly mode nearest the previous pose on the side of the
+    type-2 loci where the robot was (``failures`` counts the readings with neither).
+    """
+
+    def __init__(self, mech, q0, pose0):
+        self.mech = mech
+        self.q = np.asarray(q0, dtype=float).copy()     # (4,) of ``pose``
+        self.pose = tuple(float(v) for v in pose0)
+        self.failures = 0
+
+    def update(self, q) -> Optional[tuple]:
+        """Return the pose (x, y, phi) of positions ``q`` (4,), or None (kept as it was)."""
+        q = np.asarray(q, dtype=float)
+        if not np.any(q != self.q):
+            return self.pose
+        pose = follow_pose(self.mech, self.q, q, self.pose)
+        if pose is None:
+            sign = math.copysign(1.0, self.mech.det_a(self.pose, float(self.q[3])))
+            pose = nearest_assembly(self.mech, q, self.pose,
+                                    lambda m: self.mech.det_a(m, float(q[3])) * sign > 0.0)
+        if pose is None:
+            self.failures += 1               # no assembly (inconsistent while slewing)
+            return None
+        self.pose = tuple(float(v) for v in pose)
+        self.q = q.copy()
+        return self.pose
