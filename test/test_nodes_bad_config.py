@@ -173,7 +173,7 @@ PARAMS_FILES = {
 
 @pytest.mark.parametrize('case', list(PARAMS_FILES))
 @pytest.mark.parametrize('node', ['trajectory_planner', 'redundancy_manager', 'kinematics',
-                                  'mock_driver', 'hardware_interface'])
+                                  'mock_driver', 'hardware_interface', 'visualizer'])
 def test_a_bad_params_file_stops_every_node_with_one_line(tmp_path, node, case):
     """A bad file: rcl would report it in several lines, or ignore an unknown node name."""
     import os

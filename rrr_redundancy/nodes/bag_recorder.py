@@ -36,8 +36,8 @@ def recording_qos(latched: bool) -> QoSProfile:
 
 
 #: the nodes whose parameters are snapshotted by default: the suite on the mock and this
-#: recorder (on the test bed, add hardware_interface to ``parameter_nodes``)
-SUITE = tuple(n for n in NODE_NAMES if n != 'hardware_interface')
+#: recorder (on the test bed, add hardware_interface and visualizer to ``parameter_nodes``)
+SUITE = tuple(n for n in NODE_NAMES if n not in ('hardware_interface', 'visualizer'))
 
 
 def message_class(msgtype: str):

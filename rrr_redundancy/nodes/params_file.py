@@ -24,7 +24,7 @@ import yaml
 
 #: the nodes of this package (the default node names, and their modules' names)
 NODE_NAMES = ('trajectory_planner', 'redundancy_manager', 'kinematics', 'mock_driver',
-              'hardware_interface', 'bag_recorder')
+              'hardware_interface', 'bag_recorder', 'visualizer')
 
 
 def ros_arguments(argv: Sequence[str]) -> List[str]:

@@ -30,7 +30,7 @@ from trajectory_msgs.msg import JointTrajectory
 from .common import LATCHED_QOS, ParamNode, PATH_QOS, run, STREAM_QOS, TRAJECTORY_QOS
 from ..config import config_file
 from ..mechanism import Mechanism
-from ..runtime.messages import path_msg, pose_bytes, trajectory_bytes, vertices_msg
+from ..runtime.messages import FRAME, path_msg, pose_bytes, trajectory_bytes, vertices_msg
 from ..runtime.planner import DONE, IDLE, PlannerCore, sample_path, unreachable
 from ..runtime.watchdog import Watchdog
 from ..trajectories import load_trajectories
@@ -72,6 +72,8 @@ class TrajectoryPlanner(ParamNode):
         self.param('hold_ramp_time', 0.2, 'time (s) of the hold/resume ramp of the motion '
                    'clock', 0.0, 10.0)
         self.param('path_dt', 0.01, 'sampling step (s) of /planned_path', 1e-3, 1.0)
+        self.frame_id = self.param('frame_id', FRAME, 'frame of /planned_path, '
+                                   '/planned_vertices and /ee_pose_setpoint', read_only=True)
         self.manager_dog = Watchdog(self.param(
             'manager_timeout', 0.5, 'with vertex_handshake: hold when /redundancy_manager/'
             'state (a 20 Hz heartbeat) is silent this long or shows a fault (s)',
@@ -129,8 +131,8 @@ class TrajectoryPlanner(ParamNode):
         self.core = core
         now = self.now_ns()
         t, poses = sample_path(traj, v['path_dt'])
-        self.path_pub.publish(path_msg(t, poses, now))
-        self.vertices_pub.publish(vertices_msg(traj, now))
+        self.path_pub.publish(path_msg(t, poses, now, self.frame_id))
+        self.vertices_pub.publish(vertices_msg(traj, now, self.frame_id))
         self.get_logger().info(f'loaded {traj!r} from {path}: segments of '
                                f'{traj.durations.tolist()} s; /planned_path published')
         self.publish_state(force=True)
@@ -194,7 +196,7 @@ class TrajectoryPlanner(ParamNode):
             t, pose, _, _ = self.core.sample_at(now)
             if t != self.last_monitor:
                 self.last_monitor = t
-                self.pose_pub.publish(pose_bytes(pose, t))
+                self.pose_pub.publish(pose_bytes(pose, t, self.frame_id))
         self.publish_state()
         self.schedule(now)
 
