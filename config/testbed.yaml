@@ -2,6 +2,12 @@
 # launch/testbed.launch.py: hardware_interface forwards to a ros2_control
 # joint_trajectory_controller (or samples for a forward_command_controller); the measured
 # state comes from joint_state_broadcaster on /joint_states. SI units: m, rad, s.
+/**:
+  ros__parameters:
+    # the bed's names of theta_1, theta_2, theta_3 and delta, in this order, as
+    # joint_state_broadcaster publishes them: the manager and kinematics read /joint_states
+    # by them, in any order, and ignore every other joint (hardware_interface: joints below)
+    joint_names: [theta_1, theta_2, theta_3, delta]
 trajectory_planner:
   ros__parameters:
     trajectory: t_I
@@ -43,5 +49,6 @@ hardware_interface:
     v_max: [20.0, 20.0, 20.0, 3.0]
     max_start_error: [0.02, 0.02, 0.02, 0.002]
     state_timeout: 0.1
+    max_command_age: 0.05          # s, a trajectory whose first point is older is refused
     starvation_margin: 0.02
     rate_hz: 1000.0                # forward_command_controller only

@@ -4,12 +4,15 @@ Launch the node suite on the test bed: hardware_interface instead of mock_driver
     ros2 launch rrr_redundancy testbed.launch.py [params_file:=...]
 
 ros2_control (controller_manager with joint_state_broadcaster and a
-forward_command_controller named as the ``controller`` parameter) is started separately by
-the test bed's own bring-up; hardware_interface forwards to it once enabled through
-/hardware_interface/enable.
+joint_trajectory_controller named as the ``controller`` parameter) is started separately
+by the test bed's own bring-up. hardware_interface is a managed node: the launch configures
+it, and it forwards once activated (``ros2 lifecycle set /hardware_interface activate``);
+when its process exits, the launch shuts the suite down. The visualizer draws the bed from
+/joint_states.
 """
 
-NODES = ('hardware_interface', 'kinematics', 'redundancy_manager', 'trajectory_planner')
+NODES = ('hardware_interface', 'kinematics', 'redundancy_manager', 'trajectory_planner',
+         'visualizer')
 
 
 def generate_launch_description():

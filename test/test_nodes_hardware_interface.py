@@ -1,7 +1,9 @@
 """
 hardware_interface as its own process, towards a JTC and a forward_command_controller.
 
-The enable gate, the joint map, the checks, the state watchdog and the smooth stop.
+The lifecycle (configure checks the joint map; nothing goes until active; activate needs
+fresh joint states; deactivate stops smoothly), the joint map, the checks, the state
+watchdog (which deactivates) and the smooth stop.
 
 This process plays kinematics (/actuator_trajectory), the joint_state_broadcaster
 (/joint_states, the hardware's names) and the controllers. Every wait is on an event (a
@@ -24,7 +26,6 @@ def bridge(ros_context, process_group):
     """Start hardware_interface (JTC and FCC); yield (session, publishers, received)."""
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
-    from std_srvs.srv import SetBool
     from trajectory_msgs.msg import JointTrajectory
 
     from rrr_redundancy.nodes.common import STREAM_QOS, TRAJECTORY_QOS
@@ -45,15 +46,13 @@ def bridge(ros_context, process_group):
                              lambda m: got['fcc'].append(list(m.data)), 100)
     pubs = {'state': node.create_publisher(JointState, '/joint_states', STREAM_QOS),
             'traj': node.create_publisher(JointTrajectory, '/actuator_trajectory',
-                                          TRAJECTORY_QOS),
-            'enable': node.create_client(SetBool, '/hardware_interface/enable'),
-            'enable_fcc': node.create_client(SetBool, '/hardware_interface_fcc/enable')}
+                                          TRAJECTORY_QOS)}
     pubs['timer'] = node.create_timer(0.01, lambda: _state(pubs, Q0) if pubs.get('live', True)
                                       else None)
     try:
-        session.spin_until(lambda: pubs['enable'].service_is_ready() and
-                           pubs['enable_fcc'].service_is_ready() and
-                           pubs['traj'].get_subscription_count() >= 2, 30.0,
+        for name in ('hardware_interface', 'hardware_interface_fcc'):   # (unconfigured)
+            assert session.lifecycle(name, 'configure', timeout=30.0), name
+        session.spin_until(lambda: pubs['traj'].get_subscription_count() >= 2, 30.0,
                            'hardware_interface')
         yield session, pubs, got
     finally:
@@ -82,18 +81,12 @@ def _now(session):
     return session.mon.get_clock().now().nanoseconds
 
 
-def _enable(session, client, flag=True):
-    from std_srvs.srv import SetBool
-    res = session.call(client, SetBool.Request(data=flag), 10.0, 'enable')
-    return res.success, res.message
-
-
 def _diag_after(session, name, key, value_pred, what):
     session.mon.diagnostics.pop(name, None)
     session.spin_until(lambda: value_pred(session.diagnostics(name).get(key, '')), 5.0, what)
 
 
-def test_nothing_goes_until_enabled(bridge):
+def test_nothing_goes_until_active(bridge):
     session, pubs, got = bridge
     _send(session, pubs, _now(session) + 30 * MS)
     _diag_after(session, 'hardware_interface', 'refused', lambda v: v not in ('', '0'),
@@ -104,7 +97,7 @@ def test_nothing_goes_until_enabled(bridge):
 
 def test_the_jtc_gets_the_trajectory_in_its_names_and_order(bridge):
     session, pubs, got = bridge
-    assert _enable(session, pubs['enable']) == (True, 'enabled')
+    assert session.lifecycle('hardware_interface', 'activate')
     t, q = _send(session, pubs, _now(session) + 30 * MS)
     session.spin_until(lambda: got['jtc'], 5.0, 'the forwarded trajectory')
     fwd = got['jtc'][-1]
@@ -139,7 +132,7 @@ def test_a_trajectory_running_out_in_motion_is_stopped_smoothly(bridge):
     assert np.all(np.diff(stop.positions[:, JOINTS.index('j_1')]) >= 0.0)   # its own path
 
 
-def test_the_state_watchdog_disables_until_enabled_again(bridge):
+def test_the_state_watchdog_deactivates_until_activated_again(bridge):
     session, pubs, got = bridge
     pubs['live'] = False
     try:
@@ -150,15 +143,16 @@ def test_the_state_watchdog_disables_until_enabled_again(bridge):
         _diag_after(session, 'hardware_interface', 'last_refusal',
                     lambda v: v.startswith('state watchdog'), 'the refusal after the fault')
         assert len(got['jtc']) == n
+        assert not session.lifecycle('hardware_interface', 'activate')   # states stale
     finally:
         pubs['live'] = True
     session.spin_for(0.05)
-    assert _enable(session, pubs['enable']) == (True, 'enabled')
+    assert session.lifecycle('hardware_interface', 'activate')
 
 
 def test_a_forward_command_controller_gets_the_samples_in_effect(bridge):
     session, pubs, got = bridge
-    assert _enable(session, pubs['enable_fcc'])[0]
+    assert session.lifecycle('hardware_interface_fcc', 'activate')
     got['fcc'].clear()
     t, q = _send(session, pubs, _now(session) + 30 * MS, n=300)
     session.spin_until(lambda: len(got['fcc']) >= 20, 5.0, 'sampled commands')
@@ -168,3 +162,52 @@ def test_a_forward_command_controller_gets_the_samples_in_effect(bridge):
     # every command is one of the trajectory's samples, in the controller's order
     expected = q[:, order]
     assert all(np.min(np.max(np.abs(expected - c), axis=1)) < 1e-12 for c in cmds[-10:])
+
+
+def test_deactivate_stops_what_was_sent_smoothly_and_forwards_nothing(bridge):
+    session, pubs, got = bridge
+    order = [SOURCES.index(s) for s in SUITE]
+    if session.diagnostics('hardware_interface').get('enabled') != 'True':
+        assert session.lifecycle('hardware_interface', 'activate')    # (run on its own)
+    _diag_after(session, 'hardware_interface', 'enabled', lambda v: v == 'True', 'active')
+    n = len(got['jtc'])
+    # from where the trajectory in effect left the joints (the last one forwarded, at rest
+    # at its end, or the measured Q0 when none was since the activation)
+    q0 = got['jtc'][-1].positions[-1][order] if got['jtc'] else Q0
+    _send(session, pubs, _now(session) + 30 * MS, q0=q0, n=400)       # in motion, 0.4 s
+    session.spin_until(lambda: len(got['jtc']) > n, 5.0, 'the trajectory')
+    assert session.lifecycle('hardware_interface', 'deactivate')
+    session.spin_until(lambda: len(got['jtc']) > n + 1, 5.0, 'the stop')
+    stop = got['jtc'][n + 1]
+    assert np.allclose(stop.velocities[-1], 0.0)
+    assert np.all(np.diff(stop.positions[:, JOINTS.index('j_1')]) >= 0.0)   # its own path
+    m = len(got['jtc'])
+    _send(session, pubs, _now(session) + 30 * MS, q0=stop.positions[-1][order])
+    _diag_after(session, 'hardware_interface', 'last_refusal', lambda v: v == 'disabled',
+                'the refusal while inactive')
+    assert len(got['jtc']) == m
+    assert session.lifecycle('hardware_interface', 'activate')
+
+
+def test_configure_refuses_a_joint_map_without_each_actuator(ros_context, process_group,
+                                                             bridge):
+    session = bridge[0]
+    process_group.start('hardware_interface', {
+        'joints': JOINTS, 'trajectory_names': ['delta', 'theta_1', 'theta_2', 'rail'],
+        'controller': 'test_bad'}, extra=('-r', '__node:=hardware_interface_bad'),
+        name='hardware_interface_bad')
+    assert not session.lifecycle('hardware_interface_bad', 'configure', timeout=30.0)
+    session.spin_until(lambda: 'configure refused: trajectory_names' in
+                       process_group.tail(200), 5.0, 'the reason')
+    # a transition that does not exist in its state is refused, and the node lives on
+    # (rclpy 7.1 would let it raise out of the service and end the process)
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState
+    req = ChangeState.Request()
+    req.transition.id = Transition.TRANSITION_DEACTIVATE
+    res = session.call(session.mon.lifecycle_client('hardware_interface_bad'), req, 10.0,
+                       'change_state')
+    assert not res.success
+    session.spin_for(0.5)                      # (check_alive: every process still runs)
+    process_group.check_alive()
+    process_group.kill('hardware_interface_bad')

@@ -49,6 +49,14 @@ def test_a_continuing_trajectory_goes_and_its_samples_feed_a_forward_controller(
     assert gate.forwarded == 2
 
 
+def test_a_trajectory_older_than_the_maximum_age_is_refused(gate):
+    # a backlog released after a stalled sender: its first point 0.2 s in the past, its
+    # last still ahead (the JTC would take it and sample it from now); 10 ms late goes
+    ok, why = gate.check(_traj(10 * MS, n=400), 210 * MS)
+    assert not ok and why.startswith('the trajectory is 0.200 s old'), why
+    assert gate.check(_traj(10 * MS), 20 * MS) == (True, '')
+
+
 @pytest.mark.parametrize('field, where, value, reason', [
     ('positions', (3, 1), math.nan, 'is nan, not finite'),
     ('positions', (3, 3), 0.7, 'delta = 0.7 at point 3 is outside'),

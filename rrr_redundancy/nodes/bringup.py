@@ -7,7 +7,8 @@ For machines without ``ros2 launch``. Parameters come from the ROS arguments, by
     rrr_bringup [--hardware] [--ros-args --params-file config/mock.yaml -p ...]
 
 ``--hardware`` runs hardware_interface instead of mock_driver (the test bed set-up in one
-process). Without it, the mock's JTC topic is remapped to /actuator_trajectory. Then call
+process), configured: activate it with ``ros2 lifecycle set /hardware_interface activate``.
+Without it, the mock's JTC topic is remapped to /actuator_trajectory. Then call
 /trajectory_planner/start (e.g. with rrr-mock-run, or any client).
 """
 
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import sys
 
+from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.utilities import remove_ros_args
 
 from .common import run
@@ -46,7 +48,17 @@ def main(args=None):
         argv += ['-r', f'mock_driver:{MOCK_JTC_TOPIC}:=/actuator_trajectory']
     classes = (TrajectoryPlanner, RedundancyManager, Kinematics,
                HardwareInterface if hardware else MockDriver)
-    return run(lambda: [cls() for cls in classes], argv)
+
+    def make():
+        nodes = [cls() for cls in classes]
+        if hardware:                      # configured; activated by the operator
+            hw = nodes[-1]
+            if hw.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+                for n in nodes:
+                    n.destroy_node()
+                raise ValueError('hardware_interface: configure refused (see its log)')
+        return nodes
+    return run(make, argv)
 
 
 if __name__ == '__main__':

@@ -18,6 +18,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.lifecycle import LifecycleNodeMixin
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -228,6 +229,36 @@ class ParamNode(Node):
         return self.get_clock().now().nanoseconds
 
 
+class ManagedParamNode(LifecycleNodeMixin, ParamNode):
+    """
+    A managed (lifecycle) node with :class:`ParamNode`'s parameters and metered callbacks.
+
+    The lifecycle services (``~/change_state``, ``~/get_state``, ...) and
+    ``~/transition_event`` come from rclpy's ``LifecycleNodeMixin``; the subclass overrides
+    ``on_configure``, ``on_activate``, ``on_deactivate``, ``on_cleanup`` and ``on_shutdown``.
+    """
+
+    def __init__(self, name: str, **kwargs):
+        ParamNode.__init__(self, name, **kwargs)
+        LifecycleNodeMixin.__init__(self, enable_communication_interface=True)
+        # rclpy 7.1 lets a transition id invalid in the current state raise out of the
+        # change_state service (and so out of the executor, ending the process): refused
+        service = self._service_change_state
+        inner = service.callback
+
+        def change_state(request, response):
+            try:
+                return inner(request, response)
+            except _rclpy.RCLError as exc:
+                self.get_logger().error(f'change_state refused: transition '
+                                        f'{request.transition.id} '
+                                        f'{request.transition.label!r}: '
+                                        + ' '.join(str(exc).split()))
+                response.success = False
+                return response
+        service.callback = change_state
+
+
 #: the executor of the node processes: ``events`` (default) or ``single``
 EXECUTOR_ENV = 'RRR_EXECUTOR'
 
@@ -274,6 +305,13 @@ def spin_nodes(nodes, args=None):
     finally:
         executor.shutdown()
         for n in nodes:
+            if isinstance(n, LifecycleNodeMixin) and \
+                    n._state_machine.current_state[1] in ('inactive', 'active'):
+                try:
+                    n.trigger_shutdown()    # (its on_shutdown stops what it sent)
+                except Exception as exc:  # noqa: B902 - the context may be gone already
+                    print(f'{n.get_name()}: shutdown transition failed: {exc}',
+                          file=sys.stderr)
             n.destroy_node()
         rclpy.try_shutdown()
 

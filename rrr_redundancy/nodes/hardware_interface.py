@@ -1,10 +1,11 @@
 """
 hardware_interface: the safety gate between /actuator_trajectory and ros2_control on the bed.
 
-Subscribes /actuator_trajectory (trajectory_msgs/JointTrajectory from kinematics, raw) and
-/joint_states (joint_state_broadcaster, by the hardware's joint names). Each trajectory
-accepted by :class:`rrr_redundancy.runtime.hardware_gate.HardwareGate` goes to the
-controller ``controller``:
+A managed (lifecycle) node. Subscribes /actuator_trajectory (trajectory_msgs/JointTrajectory
+from kinematics, raw) and /joint_states (joint_state_broadcaster, by the hardware's joint
+names). Each trajectory accepted by
+:class:`rrr_redundancy.runtime.hardware_gate.HardwareGate` goes to the controller
+``controller``:
 
 * ``controller_type: joint_trajectory_controller`` (default): forwarded as it is, with the
   hardware's joint names, to ``/<controller>/joint_trajectory``; the JTC interpolates it;
@@ -12,26 +13,43 @@ controller ``controller``:
   here at ``rate_hz`` and each sample goes to ``/<controller>/commands``
   (std_msgs/Float64MultiArray, in the order of ``joints``).
 
-The gate forwards nothing until enabled through ~/enable (std_srvs/SetBool), checks
-limits, the start and the joins, trips a state watchdog (fault, disabled until enabled
-again), and stops smoothly a trajectory that runs out in motion. Reports on /diagnostics.
+Its lifecycle (``ros2 lifecycle set /hardware_interface <transition>``):
+
+* **configure** checks the parameters and the joint map (``joints`` and
+  ``trajectory_names``: each of the suite's four actuators once; limits ordered) and
+  creates the subscriptions, the publisher and the timers;
+* **activate** needs fresh joint states and a subscriber on the controller's command topic
+  (the controller is active); the first trajectory then has to start at the measured
+  positions (``max_start_error``). Activate before the first start: what kinematics sends
+  meanwhile is refused here, and the suite does not learn that the controller holds
+  elsewhere (docs/reliability.md, known limits);
+* **deactivate** stops forwarding, after a smooth stop of what was sent (a hold);
+* **cleanup** and **shutdown** remove everything configure made.
+
+Only while active does anything reach the controller. The gate checks limits, the start,
+the joins and the age of a trajectory (``max_command_age``); its state watchdog stops what
+was sent and deactivates the node (activate again to go on); a trajectory that runs out in
+motion is stopped smoothly. Reports on /diagnostics.
 """
 
 from __future__ import annotations
 
 import math
+import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
 import numpy as np
+from rclpy.duration import Duration
+from rclpy.lifecycle import TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
-from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory
 
-from .common import finite_list, ParamNode, run, STREAM_QOS, TRAJECTORY_QOS
+from .common import finite_list, ManagedParamNode, run, STREAM_QOS, TRAJECTORY_QOS
 from ..runtime.hardware_gate import HardwareGate
+from ..runtime.joint_map import JointReader
 from ..runtime.jtc import TrajectoryArrays
-from ..runtime.messages import as_arrays, joint_state_of, joint_values, trajectory_bytes
+from ..runtime.messages import as_arrays, joint_state_of, trajectory_bytes
 from ..runtime.trajectory_gate import JOINT_NAMES
 
 CONTROLLER_TYPES = ('joint_trajectory_controller', 'forward_command_controller')
@@ -41,7 +59,7 @@ def _four_names(v):
     return None if len(v) == 4 and len(set(v)) == 4 else f'needs 4 distinct names, got {v}'
 
 
-class HardwareInterface(ParamNode):
+class HardwareInterface(ManagedParamNode):
     """Gate actuator trajectories and hand them to a JTC or a forward_command_controller."""
 
     def __init__(self, **kwargs):
@@ -76,35 +94,148 @@ class HardwareInterface(ParamNode):
         margin = self.param('starvation_margin', 0.02, 'stop smoothly when the trajectory in '
                             'effect ends within this (s) in motion (kinematics keeps at least '
                             'its min_lead_time ahead)', 0.001, 1.0, read_only=True)
+        max_age = self.param('max_command_age', 0.05, 'refuse a trajectory whose first point '
+                             'is this far in the past at its arrival (s; kinematics sends '
+                             'them at least its min_lead_time ahead)', 0.001, 1.0,
+                             read_only=True)
         rate = self.param('rate_hz', 1000.0, 'forward_command_controller: command rate (Hz)',
                           1.0, 10000.0, read_only=True)
+        self.controller, self.rate = controller, rate
+        self.limits = (lower, upper, v_max, start_err, state_to, margin, max_age)
+        self.gate = None                   # from configure on
+        self.pub = None
+        self.made = []                     # what configure created, for cleanup
+        self.ready = True
+
+    # ------------------------------------------------------------------ lifecycle
+
+    def configuration_error(self):
+        """Return why the parameters do not make a joint map and a gate, or None."""
+        lower, upper, v_max, start_err, _, _, _ = self.limits
+        if sorted(self.sources) != sorted(JOINT_NAMES):
+            return (f'trajectory_names {self.sources} must name each of '
+                    f'{list(JOINT_NAMES)} once')
+        for name, lo, hi in zip(self.joints, lower, upper):
+            if not lo < hi:
+                return f'joint {name}: lower {lo:g} is not below upper {hi:g}'
+        for what, vals in (('v_max', v_max), ('max_start_error', start_err)):
+            if min(vals) <= 0.0:
+                return f'{what} {list(vals)} must be positive'
+        return None
+
+    def on_configure(self, state):
+        """Check the parameters and the joint map; create the topics and the timers."""
+        why = self.configuration_error()
+        if why:
+            self.get_logger().error(f'configure refused: {why}')
+            return TransitionCallbackReturn.FAILURE
+        lower, upper, v_max, start_err, state_to, margin, max_age = self.limits
+        self.reader = JointReader(self.joints)
         # everything here is in the order of ``joints`` (trajectory_names[i] is joints[i])
         self.gate = HardwareGate(lower, upper, v_max, state_to, start_err,
-                                 starvation_margin=margin, names=self.joints)
+                                 starvation_margin=margin, names=self.joints,
+                                 max_age=max_age)
+        made = self.made
         if self.kind == CONTROLLER_TYPES[0]:
             self.pub = self.create_publisher(JointTrajectory,
-                                             f'/{controller}/joint_trajectory', TRAJECTORY_QOS)
+                                             f'/{self.controller}/joint_trajectory',
+                                             TRAJECTORY_QOS)
         else:
-            self.pub = self.create_publisher(Float64MultiArray, f'/{controller}/commands', 10)
-            self.create_timer(1.0 / rate, self.on_command_tick)
-        self.create_subscription(JointTrajectory, '/actuator_trajectory', self.on_trajectory,
-                                 TRAJECTORY_QOS, raw=True)
-        self.create_subscription(JointState, '/joint_states', self.on_state, STREAM_QOS,
-                                 raw=True)
-        self.create_service(SetBool, '~/enable', self.on_enable)
-        self.create_timer(0.01, self.on_watchdog)
-        self.create_timer(1.0, self.publish_diagnostics)
-        self.ready = True
+            self.pub = self.create_publisher(Float64MultiArray,
+                                             f'/{self.controller}/commands', 10)
+            made.append(self.create_timer(1.0 / self.rate, self.on_command_tick))
+        made.append(self.pub)
+        made.append(self.create_subscription(JointTrajectory, '/actuator_trajectory',
+                                             self.on_trajectory, TRAJECTORY_QOS, raw=True))
+        made.append(self.create_subscription(JointState, '/joint_states', self.on_state,
+                                             STREAM_QOS, raw=True))
+        made.append(self.create_timer(0.01, self.on_watchdog))
+        made.append(self.create_timer(1.0, self.publish_diagnostics))
+        self.get_logger().info(f'configured: {self.kind} {self.controller}, joints '
+                               f'{self.joints} <- {self.sources}')
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state):
+        """Forward from now on: needs fresh joint states and the controller's subscriber."""
+        now = self.now_ns()
+        if self.pub.get_subscription_count() == 0:
+            self.get_logger().error(f'activate refused: nothing subscribes to '
+                                    f'{self.pub.topic_name} (is the controller active?)')
+            return TransitionCallbackReturn.FAILURE
+        ok, text = self.gate.enable(True, now)
+        if not ok:
+            self.get_logger().error(f'activate {text}')
+            return TransitionCallbackReturn.FAILURE
+        self.get_logger().info('activated: forwarding to the controller')
+        self.publish_diagnostics()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, state):
+        """Stop forwarding, with a smooth stop of what was sent (a hold)."""
+        if self.gate.enabled:
+            self.stop(self.gate.stop_now(self.now_ns()), 'deactivated')
+        self.gate.enable(False, self.now_ns())
+        self.publish_diagnostics()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, state):
+        """Remove what configure made."""
+        self._unmake()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state):
+        """Stop what was sent if forwarding, and remove what configure made."""
+        if self.gate is not None and self.gate.enabled:
+            self.stop(self.gate.stop_now(self.now_ns()), 'shutdown')
+            self.finish_stop()
+        self._unmake()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_error(self, state):
+        """After a transition raised: stop what was sent, remove everything, unconfigured."""
+        self.get_logger().error('a lifecycle transition failed: stopping and cleaning up')
+        if self.gate is not None and self.gate.enabled:
+            self.stop(self.gate.stop_now(self.now_ns()), 'error')
+            self.finish_stop()
+        self._unmake()
+        return TransitionCallbackReturn.SUCCESS
+
+    def finish_stop(self, timeout: float = 1.0):
+        """
+        Before the node goes away: see that the stop reaches the controller.
+
+        A JTC has it as one trajectory once acknowledged; a forward_command_controller is
+        fed its samples here, at ``rate_hz``, until the stop ends (at most ``timeout``).
+        """
+        if self.kind == CONTROLLER_TYPES[0]:
+            self.pub.wait_for_all_acked(Duration(seconds=timeout))
+            return
+        end = self.gate.effect.end_ns()
+        deadline = time.monotonic() + timeout
+        while end is not None and self.now_ns() <= end and time.monotonic() < deadline:
+            self.on_command_tick()
+            time.sleep(1.0 / self.rate)
+
+    def _unmake(self):
+        for entity in self.made:
+            kind = type(entity).__name__
+            if kind == 'Timer':
+                self.destroy_timer(entity)
+            elif kind == 'Subscription':
+                self.destroy_subscription(entity)
+            else:
+                self.destroy_publisher(entity)
+        self.made, self.pub, self.gate = [], None, None
 
     def on_state(self, msg: bytes):
         """Take the measured positions (by hardware joint name) from the JointState's bytes."""
+        now = self.now_ns()
         try:
-            vals = joint_values(joint_state_of(msg), self.joints)
-        except ValueError as exc:
-            self.get_logger().error(f'/joint_states: {exc}', throttle_duration_sec=1.0)
+            r = self.reader.read(joint_state_of(msg), now)
+        except ValueError as exc:          # a joint missing, or a position not finite
+            self.get_logger().error(f'/joint_states refused: {exc}', throttle_duration_sec=1.0)
             return
-        if vals is not None:
-            self.gate.on_state([vals[j][0] for j in self.joints], self.now_ns())
+        self.gate.on_state(r.position.tolist(), now)
 
     def on_trajectory(self, msg: bytes):
         """Gate one trajectory; forward it to a JTC."""
@@ -143,23 +274,14 @@ class HardwareInterface(ParamNode):
         if q is not None:
             self.pub.publish(Float64MultiArray(data=[float(v) for v in q]))
 
-    def on_enable(self, request, response):
-        """Enable or disable forwarding (disabling stops what was sent, smoothly)."""
-        now = self.now_ns()
-        if not request.data and self.gate.enabled:
-            self.stop(self.gate.stop_now(now), 'disabled')
-        ok, text = self.gate.enable(bool(request.data), now)
-        response.success, response.message = ok, text
-        self.get_logger().info(f'enable {request.data}: {response.message}')
-        return response
-
     def on_watchdog(self):
         """Trip the state watchdog; stop a trajectory that runs out in motion."""
         now = self.now_ns()
         fault = self.gate.check_watchdogs(now)
         if fault:
-            self.get_logger().error(f'{fault}: disabled')
+            self.get_logger().error(f'{fault}: deactivating')
             self.stop(self.gate.stop_now(now), fault)
+            self.trigger_deactivate()           # activate again to go on
             self.publish_diagnostics()
         stop = self.gate.starving(now)
         if stop is not None:
@@ -179,7 +301,7 @@ class HardwareInterface(ParamNode):
         level = DiagnosticStatus.ERROR[0] if g.fault else DiagnosticStatus.OK[0]
         now = self.now_ns()
         end = g.effect.end_ns()
-        self.publish_status(level, g.fault or ('enabled' if g.enabled else 'disabled'), {
+        self.publish_status(level, g.fault or ('active' if g.enabled else 'inactive'), {
             'enabled': g.enabled, 'fault': g.fault or '', 'controller_type': self.kind,
             'forwarded': g.forwarded, 'refused': g.refused, 'last_refusal': g.last_refusal,
             'stops': g.stops, 'state_age_s': g.state_wd.age(now),

@@ -6,6 +6,9 @@ The hardware interface's gate: the last check before a trajectory reaches ros2_c
 kinematics' own gate, whether one may go to the controller:
 
 * nothing goes while disabled; enabling needs a fresh joint state;
+* a trajectory whose first point is more than ``max_age`` in the past at its arrival is
+  refused (a backlog released after a stalled sender, or a command made long ago; the JTC
+  itself rejects only a trajectory whose last point is past);
 * a trajectory must pass the JTC's own validation (:func:`.jtc.validate`), be finite, keep
   every point inside the position limits and within the velocity limits (the points'
   velocities and the differences between points);
@@ -40,8 +43,10 @@ class HardwareGate:
                  v_max: Sequence[float], state_timeout: float = 0.1,
                  max_start_error: Optional[Sequence[float]] = None, join_slack: float = 2e-3,
                  starvation_margin: float = 0.02, stop_ramp_time: float = 0.1,
-                 lead_ns: int = 5_000_000, names: Sequence[str] = JOINT_NAMES):
+                 lead_ns: int = 5_000_000, names: Sequence[str] = JOINT_NAMES,
+                 max_age: float = 0.05):
         self.names = tuple(names)              # the joints, in the order of every array
+        self.max_age_ns = int(round(max_age * 1e9))
         self.lower = np.asarray(lower, dtype=float)
         self.upper = np.asarray(upper, dtype=float)
         self.v_max = np.asarray(v_max, dtype=float)
@@ -92,6 +97,10 @@ class HardwareGate:
             return self._refuse(why)
         q = traj.positions
         t = (traj.stamp_ns or now_ns) + traj.time_from_start_ns
+        if now_ns - int(t[0]) > self.max_age_ns:
+            return self._refuse(f'the trajectory is {(now_ns - int(t[0])) * 1e-9:.3f} s old: '
+                                f'its first point is that far in the past at its arrival '
+                                f'(max_command_age {self.max_age_ns * 1e-9:g} s)')
         if not np.all(np.isfinite(q)) or (traj.velocities is not None and
                                           not np.all(np.isfinite(traj.velocities))):
             return self._refuse('non-finite positions or velocities')

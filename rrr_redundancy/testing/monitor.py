@@ -12,6 +12,7 @@ from typing import Callable, Dict, Optional
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
+from lifecycle_msgs.srv import ChangeState
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.srv import SetParameters
 from rclpy.executors import SingleThreadedExecutor
@@ -143,6 +144,13 @@ class Monitor(Node):
                                                           f'/{node}/set_parameters')
         return self.param_clients[node]
 
+    def lifecycle_client(self, node):
+        """Return a lifecycle ChangeState client of /<node>."""
+        key = ('change_state', node)
+        if key not in self.param_clients:
+            self.param_clients[key] = self.create_client(ChangeState, f'/{node}/change_state')
+        return self.param_clients[key]
+
 
 class Session:
     """Drive a running suite through a Monitor (bounded waits everywhere)."""
@@ -195,6 +203,20 @@ class Session:
                 client.remove_pending_request(future)
                 if attempt == retries:
                     raise
+
+    def lifecycle(self, node: str, transition: str, timeout=10.0) -> bool:
+        """
+        Ask the managed node /<node> for a transition; return whether it succeeded.
+
+        ``transition``: configure, activate, deactivate, cleanup or shutdown (from any
+        primary state).
+        """
+        if transition not in ('configure', 'activate', 'deactivate', 'cleanup', 'shutdown'):
+            raise ValueError(f'unknown transition {transition!r}')
+        req = ChangeState.Request()
+        req.transition.label = transition        # (looked up in the current state)
+        return bool(self.call(self.mon.lifecycle_client(node), req, timeout,
+                              f'/{node}/change_state').success)
 
     def wait_ready(self, timeout=30.0):
         """Wait until the planner and the manager are up and every stream is received."""
