@@ -21,6 +21,8 @@ design (on the core and the strategies)
     ``rrr-design``.
 runtime (on the core and the strategies; ROS message types, never rclpy)
     :mod:`~rrr_redundancy.runtime` -- every decision of the nodes as plain Python.
+security (on recording)
+    :mod:`~rrr_redundancy.security` -- every node's interfaces and the SROS2 policy.
 nodes (on everything above; rclpy)
     :mod:`~rrr_redundancy.nodes` -- the thin rclpy adapters, one small file per node.
 testing (on everything; used by the tests, the benchmarks and ``rrr-mock-run`` only)

@@ -52,6 +52,8 @@ deps=(
     rosbags==0.11.9
     mcap==1.6.0
     mcap-ros2-support==0.6.0
+    # the tests validate the SROS2 policy against sros2's XML schema (as sros2 does, lxml)
+    lxml==6.2.1
     # the Dask executor of the design search (an extra of the package, needed by its tests)
     dask
     distributed

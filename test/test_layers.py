@@ -2,7 +2,8 @@
 The layers of the package and which may import which, read from the source (no import runs).
 
 core <- strategies <- study; core <- strategies <- design; core <- runtime <- nodes (the
-runtime and the nodes also run the strategies); recording (bags written) <- nodes; core,
+runtime and the nodes also run the strategies); recording (bags written) <- nodes;
+recording <- security (the interface table and the SROS2 policy made from it) <- nodes; core,
 strategies, runtime, recording <- analysis (bags read and measured, offline); the testing
 harness may use everything, and only the tests and the benchmarks use it. ROS is imported
 by the nodes and the harness only; the runtime uses ROS message types, never rclpy. See
@@ -27,6 +28,7 @@ LAYER_OF = {
     'design': 'design',
     'runtime': 'runtime',
     'recording': 'recording',
+    'security': 'security',
     'analysis': 'analysis',
     'nodes': 'nodes', 'launch_support': 'nodes',
     'testing': 'testing',
@@ -39,9 +41,10 @@ ALLOWED = {
     'design': {'core', 'strategies'},
     'runtime': {'core', 'strategies'},
     'recording': set(),
+    'security': {'recording'},
     'analysis': {'core', 'strategies', 'runtime', 'recording'},
-    'nodes': {'core', 'strategies', 'runtime', 'recording'},
-    'testing': {'core', 'strategies', 'runtime', 'recording', 'nodes'},
+    'nodes': {'core', 'strategies', 'runtime', 'recording', 'security'},
+    'testing': {'core', 'strategies', 'runtime', 'recording', 'security', 'nodes'},
 }
 #: third-party packages each layer may import (the standard library is always allowed);
 #: ament_index_python (pure Python, no ROS client) finds the installed config files
@@ -57,6 +60,7 @@ THIRD_PARTY = {
     'design': NUMERIC | {'matplotlib', 'dask', 'distributed'},
     'runtime': NUMERIC | ROS_MESSAGES,
     'recording': {'rosbags'},
+    'security': set(),
     'analysis': NUMERIC | {'matplotlib', 'mcap', 'mcap_ros2', 'rosbags'},
     'nodes': NUMERIC | ROS_MESSAGES | ROS_CLIENT,
     'testing': NUMERIC | ROS_MESSAGES | ROS_CLIENT,
