@@ -10,6 +10,8 @@ data_files = [
     ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
     ('share/' + package_name, ['package.xml']),
     ('share/' + package_name + '/config', sorted(glob('config/*.yaml'))),
+    ('share/' + package_name + '/config/ros2_control', sorted(glob('config/ros2_control/*'))),
+    ('share/' + package_name + '/config/security', sorted(glob('config/security/*'))),
 ]
 launch_files = sorted(glob('launch/*'))
 if launch_files:
@@ -41,6 +43,7 @@ setup(
             'rrr-design = rrr_redundancy.design.cli:main',
             'rrr-mock-run = rrr_redundancy.testing.run_mock:main',
             'rrr-analyze = rrr_redundancy.analysis.cli:main',
+            'rrr-security-policy = rrr_redundancy.security.policy:main',
             'rrr_bringup = rrr_redundancy.nodes.bringup:main',
             'trajectory_planner = rrr_redundancy.nodes.trajectory_planner:main',
             'redundancy_manager = rrr_redundancy.nodes.redundancy_manager:main',
@@ -48,6 +51,7 @@ setup(
             'mock_driver = rrr_redundancy.nodes.mock_driver:main',
             'hardware_interface = rrr_redundancy.nodes.hardware_interface:main',
             'bag_recorder = rrr_redundancy.nodes.bag_recorder:main',
+            'visualizer = rrr_redundancy.nodes.visualizer:main',
         ],
     },
 )

@@ -11,10 +11,13 @@ PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 TIMEOUT_S = 300
 
 # Console scripts (setup.py entry_points) that `ros2 run rrr_redundancy <name>` must find.
-EXECUTABLES = ('rrr-accuracy-report', 'rrr-mock-run', 'rrr-analyze', 'rrr_bringup',
+EXECUTABLES = ('rrr-accuracy-report', 'rrr-mock-run', 'rrr-analyze', 'rrr-security-policy',
+               'rrr_bringup',
                'trajectory_planner', 'redundancy_manager', 'kinematics', 'mock_driver',
-               'hardware_interface', 'bag_recorder')
-CONFIG_FILES = ('mechanism.yaml', 'trajectories.yaml', 'mock.yaml', 'testbed.yaml')
+               'hardware_interface', 'bag_recorder', 'visualizer')
+CONFIG_FILES = ('mechanism.yaml', 'trajectories.yaml', 'mock.yaml', 'testbed.yaml',
+                'ros2_control/controllers.yaml', 'ros2_control/rrr_testbed.ros2_control.xml',
+                'security/policy.xml')
 LAUNCH_FILES = ('mock.launch.py', 'testbed.launch.py')
 
 # Build artifacts that must not appear in the source tree.
