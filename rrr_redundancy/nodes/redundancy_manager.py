@@ -48,9 +48,9 @@ from .common import (COMMANDED_END_QOS, finite_list, LATCHED_QOS, ParamNode, PAT
 from ..actuator import DeltaActuator
 from ..config import config_file
 from ..mechanism import Mechanism
-from ..runtime.approach import ApproachLimits, JOINTS
+from ..runtime.approach import ApproachLimits
 from ..runtime.executor import check_strategy, compute, PlanExecutor, PlanResult
-from ..runtime.joint_map import check_joint_names, JointReader
+from ..runtime.joint_map import check_joint_names, JOINT_NAMES, JointReader
 from ..runtime.messages import (joint_state_of, joint_values, to_ns, trajectory_bytes,
                                 trajectory_from_vertices, trajectory_samples)
 from ..runtime.planner import Chunk
@@ -102,7 +102,7 @@ class RedundancyManager(ParamNode):
         lead = self.param('lead_time', 0.045, "a change of delta's schedule starts this long "
                           'after now (s)', 1e-3, 1.0, read_only=True)
         self.joints = JointReader(self.param(
-            'joint_names', list(JOINTS), "the test bed's names of theta_1, theta_2, theta_3, "
+            'joint_names', list(JOINT_NAMES), "the test bed's names of theta_1, theta_2, theta_3, "
             'delta (in this order) in /joint_states', validator=check_joint_names,
             read_only=True))
         approach = ApproachLimits(
@@ -299,9 +299,9 @@ class RedundancyManager(ParamNode):
 
     def on_commanded_end(self, msg: JointState):
         """Take where the controller holds when its trajectory runs out (kinematics')."""
-        vals = joint_values(msg, JOINTS)
+        vals = joint_values(msg, JOINT_NAMES)
         if vals is not None:
-            self.ex.on_commanded_end([vals[n][0] for n in JOINTS], to_ns(msg.header.stamp))
+            self.ex.on_commanded_end([vals[n][0] for n in JOINT_NAMES], to_ns(msg.header.stamp))
 
     def on_timer(self):
         """Watchdogs; retry; heartbeat."""

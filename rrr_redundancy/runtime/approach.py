@@ -36,7 +36,6 @@ __all__ = ['Approach', 'ApproachError', 'ApproachLimits', 'plan_approach', 'pose
 QUINTIC_PEAK_SPEED = 1.875
 #: how far (rad) the thetas of a forward-kinematics pose may be from the actuators' own
 FK_TOL = 1e-6
-JOINTS = ('theta_1', 'theta_2', 'theta_3', 'delta')
 
 
 class ApproachError(ValueError):

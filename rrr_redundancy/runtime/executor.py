@@ -53,10 +53,11 @@ from typing import Callable, Dict, List, NamedTuple, Optional, Tuple
 
 import numpy as np
 
-from .approach import Approach, ApproachError, ApproachLimits, JOINTS, plan_approach
+from .approach import Approach, ApproachError, ApproachLimits, plan_approach
 from .planner import grid_ceil, VERTEX_EPS
 from .planning import compute, PlanRequest, PlanResult, Prediction
 from .timeline import Timeline
+from .trajectory_gate import JOINT_NAMES
 from ..actuator import RestToRestMove
 from ..strategies import get_strategy, Problem, StrategyOptions
 
@@ -502,7 +503,7 @@ class PlanExecutor:
         if np.all(gap <= tol):
             return None
         j = int(np.argmax(gap / tol))
-        return f"the planner's pose is {gap[j]:.5f} ({JOINTS[j]}) from {what}"
+        return f"the planner's pose is {gap[j]:.5f} ({JOINT_NAMES[j]}) from {what}"
 
     def _approach(self, pose, now_ns: int, then: Tuple) -> Optional[str]:
         """
@@ -532,7 +533,7 @@ class PlanExecutor:
             off = _joint_gap(meas, start) if meas is not None else np.zeros(4)
             if (off > tol).any():
                 j = int(np.argmax(off > tol))
-                return f'no approach: {JOINTS[j]} is measured at {meas[j]:.5f}, not where ' \
+                return f'no approach: {JOINT_NAMES[j]} is measured at {meas[j]:.5f}, not where ' \
                        f'the controller holds it ({start[j]:.5f}; start tolerance {tol[j]:g})'
         elif meas is not None:
             start, source = meas, 'the measured positions'
