@@ -10,6 +10,8 @@ This process plays kinematics (/actuator_trajectory), the joint_state_broadcaste
 message, or a counter in the node's diagnostics), bounded.
 """
 
+import signal
+
 from conftest import close_session, make_session
 import numpy as np
 import pytest
@@ -210,4 +212,6 @@ def test_configure_refuses_a_joint_map_without_each_actuator(ros_context, proces
     assert not res.success
     session.spin_for(0.5)                      # (check_alive: every process still runs)
     process_group.check_alive()
-    process_group.kill('hardware_interface_bad')
+    # stopped as a launch would (SIGINT): a SIGKILLed process leaves its shm segment, which
+    # this process still maps, so no cleanup could remove it
+    assert process_group.kill('hardware_interface_bad', signal.SIGINT, timeout=10.0) == 0
