@@ -299,6 +299,7 @@ def test_manager_restarted_mid_run(suite):
     session.spin_for(0.5)
     assert session.mon.planner_state in stopped, group.tail(15)
     assert _still_tl(session.mon.rec.poses, t0) <= 1e-12
+    assert _still_tl(session.mon.rec.commands, t0) <= 1e-12, group.tail(15)   # robot too
     _finish_after_reset(session, group)
     assert _audit(session) == []
 

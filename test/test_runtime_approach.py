@@ -141,6 +141,7 @@ def test_a_start_at_the_first_pose_makes_no_approach(setup):
     ex = _executor(setup)
     ex.on_measured(0.0, 0.0, 0, positions=_q(mech, START) + [2e-4, -2e-4, 1e-4, 1e-5])
     ex.plan_now(0)
+    ex.on_chunk(PlannerCore(traj).chunk(0), 0)
     ex.on_planner_state('waiting_at_vertex 0', 10 * MS)
     assert ex.phase != 'approaching' and ex.approach is None
 
@@ -149,8 +150,10 @@ def test_a_start_from_across_a_singularity_is_refused_and_holds(setup):
     mech, act, _, _ = setup
     start, target = ACROSS
     ex = PlanExecutor(mech, act, 'discrete')
-    ex.set_trajectory(polygon([target[:2], [0.50, 0.93], [0.47, 0.93]], target[2], 0.6))
+    traj = polygon([target[:2], [0.50, 0.93], [0.47, 0.93]], target[2], 0.6)
+    ex.set_trajectory(traj)
     ex.on_measured(0.0, 0.0, 0, positions=_q(mech, start))
+    ex.on_chunk(PlannerCore(traj).chunk(0), 0)
     ex.on_planner_state('waiting_at_vertex 0', 10 * MS)
     assert ex.phase == 'fault' and 'start refused: no safe approach' in ex.fault
     assert ex.want_hold and ex.approach is None
@@ -207,3 +210,46 @@ def test_a_reset_with_the_actuators_away_from_the_held_point_is_refused(setup):
     ok, msg = ex.reset(now)
     assert not ok and 'theta_2 is measured at' in msg and 'start tolerance' in msg, msg
     assert ex.phase == 'fault' and ex.approach is None
+
+
+def test_a_replayed_start_approaches_nothing_before_the_first_chunk(setup):
+    # a manager restarted mid-run first gets the planner's state history, oldest first; the
+    # start in it is an earlier one (the planner waits at vertex 1, the robot stands there):
+    # nothing is approached, planned or moved on a state alone. The first chunk shows the
+    # run: a fault, and what is forwarded stays where the robot stands. (Before, the start
+    # of the history began an approach to vertex 0, which went on through the fault.)
+    mech, _, traj, _ = setup
+    core = PlannerCore(traj)
+    core.start(0)
+    core.continue_(50 * MS)
+    now = int(traj.vertex_times[1] * 1e9) + 2000 * MS
+    assert core.state_at(now) == 'waiting_at_vertex 1'
+    ex = _executor(setup)
+    at = _q(mech, traj.segments[1].pose_at(0.0))
+    ex.on_commanded_end(at, now - 1000 * MS)
+    ex.on_measured(0.0, 0.0, now, positions=at)
+    ex.plan_now(now)
+    for state in ('idle', 'waiting_at_vertex 0', 'running 0', 'waiting_at_vertex 1'):
+        ex.on_planner_state(state, now)
+        assert ex.phase == 'idle' and ex.approach is None and ex.move is None, state
+        assert ex.plan_request is None
+    out = ex.on_chunk(core.chunk(now), now)
+    assert ex.phase == 'fault' and 'started during a run' in ex.fault
+    assert ex.approach is None
+    np.testing.assert_array_equal(out.pose, core.chunk(now).pose[:len(out.pose)])
+    assert np.all(out.delta == 0.0)
+
+
+def test_a_start_state_before_its_chunk_starts_when_the_chunk_comes(setup):
+    # the state and the chunks come on two topics, in any order: a start shown before any
+    # chunk (a just started manager) waits for the chunk, then goes on as any start
+    mech, _, traj, _ = setup
+    ex = _executor(setup)
+    ex.on_measured(0.0, 0.0, 0, positions=_q(mech, START))
+    ex.plan_now(0)
+    ex.on_planner_state('waiting_at_vertex 0', 60 * MS)
+    assert ex.phase == 'idle'
+    core = PlannerCore(traj)
+    core.start(0)
+    ex.on_chunk(core.chunk(60 * MS), 60 * MS)
+    assert ex.phase in ('reconfiguring', 'settling') and ex.vertex == 0, ex.state

@@ -271,6 +271,7 @@ def test_a_reconfiguration_starts_a_lead_after_the_plan_came(setup):
     ex = PlanExecutor(mech, act, 'discrete', clock=lambda: clock[0], lead_ns=30 * MS)
     ex.set_trajectory(traj)
     ex.on_measured(0.0, 0.0, 0)
+    ex.on_chunk(PlannerCore(traj).chunk(0), 0)            # the planner idle
     ex.on_planner_state('waiting_at_vertex 0', 0)
     assert ex.phase == 'planning' and ex.state.startswith('planning 0')
     req = ex.plan_request
@@ -311,6 +312,7 @@ def test_a_start_waits_for_kinematics(setup):
     ex.on_measured(0.0, 0.0, 0)
     ex.set_linked(False, 0)
     assert ex.state.startswith('waiting_for_kinematics')
+    ex.on_chunk(PlannerCore(traj).chunk(0), 0)
     ex.on_planner_state('waiting_at_vertex 0', 0)
     ex.on_planner_state('waiting_at_vertex 0', 1 * MS)     # a repeat logs nothing more
     assert ex.phase == 'idle' and ex.move is None and ex.want_grant is None
@@ -484,6 +486,7 @@ def test_a_repeated_plan_is_answered_from_the_cache(setup):
     ex = PlanExecutor(mech, act, 'discrete')
     ex.set_trajectory(traj)
     ex.on_measured(0.0, 0.0, 0)
+    ex.on_chunk(PlannerCore(traj).chunk(0), 0)
     ex.on_planner_state('waiting_at_vertex 0', 0)
     req = ex.plan_request
     assert ex.cached_answer(req) is None                   # nothing asked before

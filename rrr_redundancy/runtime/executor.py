@@ -619,6 +619,12 @@ class PlanExecutor:
         if self.phase == 'fault' or self.trajectory is None or self.measured is None:
             return
         if word == 'waiting_at_vertex' and k == 0 and self.phase in ('idle', 'done'):
+            if not self._chunk_at_start():
+                # a state of the topic's history, replayed to a just started manager (the
+                # planner may be anywhere: its first chunk shows where), or a start whose
+                # chunk is still to come: judged again when the chunk comes (on_chunk);
+                # nothing is planned or moved on a state alone
+                return
             if not self.linked:               # what it sent would go nowhere: wait (set_linked)
                 why = 'the start waits: nothing subscribes to /task_trajectory'
                 if not self.log or self.log[-1] != why:
@@ -760,7 +766,9 @@ class PlanExecutor:
             # not this manager's run: no plan of its own applies; delta stays as measured
             self.segplans, self.plan = {}, None
             self.delta_cmd = self.target = float(self.measured[0])
-        elif self.phase == 'fault' and self.start_in_fault:
+        elif (self.phase == 'fault' and self.start_in_fault) or (
+                self.phase in ('idle', 'done') and
+                _vertex(self.planner_state or '') == ('waiting_at_vertex', 0)):
             self.on_planner_state(self.planner_state, now_ns)   # a start that waited for it
         self._follow(chunk, now_ns, back)
         return self.task(now_ns)
