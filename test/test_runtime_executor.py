@@ -375,6 +375,26 @@ def test_a_manager_started_during_a_run_faults_on_the_first_chunk(setup):
     assert np.all(out.delta == 0.0)
 
 
+def test_a_plan_from_the_start_answered_in_the_fault_is_not_followed(setup):
+    # the late manager asked for a plan from the start when it got the trajectory; the
+    # answer comes after the first chunk's fault: it is kept for a start, but delta does
+    # not follow it. (Before, its segments were installed, and the chunks in the fault got
+    # the plan's delta of the segment the planner is in, 0.12 m from the robot's: kinematics
+    # refused every join, theta_1 at 99 rad/s.)
+    core, ex = _late_manager(setup)
+    req = ex.plan_request
+    assert req is not None and req.start_segment == 0
+    ex.on_chunk(core.chunk(300 * MS), 300 * MS)
+    assert ex.phase == 'fault' and 'started during a run' in ex.fault
+    answer = compute(req)
+    assert abs(float(answer.plan.segments[0].delta_at(0.1)[0])) > 1e-3  # (it would move)
+    ex.plan_done(answer, 310 * MS)
+    assert ex.segplans == {} and ex.plan is None
+    out = ex.on_chunk(core.chunk(320 * MS), 320 * MS)
+    assert np.all(out.delta == 0.0)
+    assert ex.cached_answer(dataclasses.replace(req, request_id=99)) is not None
+
+
 @pytest.mark.parametrize('chunk_first', [True, False])
 def test_a_replayed_start_does_not_clear_the_fault_of_a_late_manager(setup, chunk_first):
     # the replayed history can come after the first chunk: its start is not a new one

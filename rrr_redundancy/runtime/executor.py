@@ -320,8 +320,11 @@ class PlanExecutor:
             return
         k = req.start_segment
         awaited = then is not None and self.phase == 'planning' and self.vertex == then[1]
-        if k > 0 and not awaited:
-            return                  # a replan the run no longer waits for (held, fault)
+        if not awaited and (k > 0 or self.phase == 'fault'):
+            # a replan the run no longer waits for (held, fault), or a plan from the start
+            # that comes in a fault (cached: the start after it takes it from there); in a
+            # fault no plan is installed that the delta forwarded would follow
+            return
         self.plan = result.plan
         if k == 0:
             self.segplans = {}
