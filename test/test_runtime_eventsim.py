@@ -19,9 +19,10 @@ def suite():
 @pytest.mark.parametrize('seed', range(40))
 def test_a_restarted_manager_recovers_whatever_the_order_of_events(suite, seed):
     # as test_manager_restarted_mid_run, with the messages delayed at random within the
-    # lead: kinematics refuses no join, and the reset completes the run. Of 400 orders, 36
-    # failed when a plan answered in the fault was followed, and 3 of 16 loaded node runs
-    # approached vertex 0 on the replayed start; 0 of 600 fail now
+    # lead and the new manager matched with kinematics late or at once: kinematics refuses
+    # no join, and the reset completes the run. 2, 8 and 5 of these 40 orders fail without
+    # each of the fixes they found (a start taken from the replayed state history, a plan
+    # answered in the fault and followed, a reset before the link); 0 of 1000 fail now
     out = restarted_mid_run(*suite, seed)
     assert out.refusals == [], (out.refusals[:2], out.manager_log[-12:])
     assert (out.planner_state, out.manager_phase) == ('done', 'done'), out.manager_log[-12:]

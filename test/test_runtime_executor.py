@@ -395,6 +395,25 @@ def test_a_plan_from_the_start_answered_in_the_fault_is_not_followed(setup):
     assert ex.cached_answer(dataclasses.replace(req, request_id=99)) is not None
 
 
+def test_a_reset_waits_until_kinematics_takes_the_task_trajectories(setup):
+    # a manager just started may not be matched with kinematics yet (discovery pairs the
+    # processes one by one): a reset then would plan and start a move whose first samples
+    # reach nobody, and the chunks sent once the link comes would begin in the middle of it
+    # (the CI failure of test_manager_restarted_mid_run: delta at -7.9 m/s at the join)
+    core, ex = _late_manager(setup)
+    ex.on_chunk(core.chunk(300 * MS), 300 * MS)
+    assert ex.phase == 'fault'
+    ex.set_linked(False, 310 * MS)
+    ex.on_chunk(core.chunk(320 * MS), 320 * MS)
+    asked = ex.plan_request                          # (the one from the start, filed before)
+    ok, msg = ex.reset(330 * MS)
+    assert not ok and msg == 'cannot reset: no kinematics takes /task_trajectory yet'
+    assert ex.phase == 'fault' and ex.move is None and ex.plan_request is asked
+    ex.set_linked(True, 340 * MS)
+    ok, msg = ex.reset(340 * MS)
+    assert ok, msg
+
+
 @pytest.mark.parametrize('chunk_first', [True, False])
 def test_a_replayed_start_does_not_clear_the_fault_of_a_late_manager(setup, chunk_first):
     # the replayed history can come after the first chunk: its start is not a new one

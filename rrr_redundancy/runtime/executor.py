@@ -394,10 +394,13 @@ class PlanExecutor:
         """
         Leave a fault (the ``~/reset`` service): the explicit restart after a fault.
 
-        Refused unless the measured delta and the planner's trajectory are fresh and the
-        planner is not moving. Planner idle or done: the manager is idle (the next start
-        plans). Waiting at vertex k: (re)plan from k with the delta commanded now (the one
-        forwarded; the settling then waits for the measured one) and reconfigure there.
+        Refused unless the measured delta and the planner's trajectory are fresh, kinematics
+        takes the task trajectories (:meth:`set_linked`: a manager just started may not be
+        matched with it yet, and a move planned now would be under way when its first
+        samples reach it) and the planner is not moving. Planner idle or done: the manager
+        is idle (the next start plans). Waiting at vertex k: (re)plan from k with the delta
+        commanded now (the one forwarded; the settling then waits for the measured one) and
+        reconfigure there.
         Held in segment k: plan from k, move delta (pose held) to the plan's value at the
         held motion time if that move is safe, settle, then resume the planner.
         """
@@ -408,6 +411,8 @@ class PlanExecutor:
             age = math.inf if last is None else (now_ns - last) * 1e-9
             if age > timeout:
                 return False, f'cannot reset: no {name} for {age:.3f} s'
+        if not self.linked:
+            return False, 'cannot reset: no kinematics takes /task_trajectory yet'
         word, k = _vertex(self.planner_state or '')
         if word in ('running', 'holding'):
             return False, f'cannot reset: the planner is {self.planner_state} (hold it first)'

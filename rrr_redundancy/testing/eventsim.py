@@ -12,10 +12,10 @@ state history, kinematics' commanded end) in a random order.
 
 It searches the orders of events that the multi-process tests meet only now and then (the
 restarted-manager test failed in 1 of 10 fresh-clone CI runs from one of them): a seed is
-an order, and a run reports every join kinematics refused. The delays stay below the
-command lead (``lead_ns``), so a refusal is a defect of the logic: a delay beyond the lead
-is a late trajectory, which the gate refuses by design (``benchmarks/bench_nodes.py``
-counts those).
+an order, and a run reports every join kinematics refused. The delays of a message path
+stay below the command lead (``lead_ns``), so a refusal is a defect of the logic: a path
+slower than the lead is a late trajectory, which the gate refuses by design
+(``benchmarks/bench_nodes.py`` counts those).
 
 Simplified: the planner's watch on the manager holds after ``manager_timeout`` of silence
 only; kinematics stops smoothly on a refusal and when what it has ends in motion, and
@@ -35,6 +35,7 @@ import numpy as np
 
 from ..runtime.executor import compute, PlanExecutor
 from ..runtime.planner import PlannerCore
+from ..runtime.timeline import Timeline
 from ..runtime.trajectory_gate import smooth_stop, TrajectoryGate
 
 MS = 1_000_000
@@ -44,12 +45,26 @@ LATCHED = ('trajectory', 'states', 'commanded_end')
 
 @dataclass
 class Delays:
-    """Message delays (ns): uniform in [0, ``base``), else a stall in ``stall``."""
+    """
+    Message delays (ns): uniform in [0, ``base``), else a stall in ``stall``.
 
-    base: int = 8 * MS
-    stall_p: float = 0.05                  #: the chance of a stall of a message
-    stall: Tuple[int, int] = (10 * MS, 35 * MS)
+    The defaults keep a path of two messages (the planner's chunk to the manager, and on
+    to kinematics) within the 45 ms lead; beyond it a trajectory is late.
+    """
+
+    base: int = 5 * MS
+    stall_p: float = 0.1                   #: the chance of a stall of a message
+    stall: Tuple[int, int] = (5 * MS, 20 * MS)
     plan: Tuple[int, int] = (3 * MS, 40 * MS)    #: the planning worker's answer
+    #: a new manager matched with kinematics: at once, else in ``discovery``
+    discovery_p: float = 0.5
+    discovery: Tuple[int, int] = (0, 800 * MS)
+
+    def match(self, rng: random.Random) -> int:
+        """Return when discovery matches a new process with another (ns from its start)."""
+        if rng.random() >= self.discovery_p:
+            return rng.randint(0, self.base - 1)
+        return rng.randint(*self.discovery)
 
     def draw(self, rng: random.Random) -> int:
         """Return one message delay (ns)."""
@@ -63,6 +78,9 @@ class Outcome:
     """What a simulated run did."""
 
     refusals: List[Tuple[int, str]] = field(default_factory=list)  #: (time ns, reason)
+    #: the largest change (rad, m) of the commands in effect from the new manager's fault to
+    #: its reset (nothing may move)
+    moved_in_fault: float = 0.0
     manager_log: List[str] = field(default_factory=list)          #: the last manager's
     planner_state: str = ''
     manager_phase: str = ''
@@ -94,6 +112,9 @@ class SuiteSim:
         theta, _ = mechanism.inverse_kinematics(pose0, 0.0)
         q0 = np.concatenate([theta, [0.0]])
         self.gate.published.add(np.array([0, MS], dtype=np.int64), np.vstack([q0, q0]))
+        self._mock_q = q0
+        self.commands = Timeline(4)            # every sample kinematics accepted, in effect
+        self.commands.add(np.array([0], dtype=np.int64), q0[None])
         self.now = 0
         self.out = Outcome()
         self._queue: list = []
@@ -187,6 +208,7 @@ class SuiteSim:
             self._stop()
             return
         self._stopped = False
+        self.commands.add(res.t_ns, res.q)
         self._send_end()
 
     def _stop(self):
@@ -197,6 +219,7 @@ class SuiteSim:
                          a_max=self.gate.a_max)
         if st is not None:
             self.gate.published.add(*st)
+            self.commands.add(*st)
             self._send_end()
 
     def _send_end(self):
@@ -215,7 +238,9 @@ class SuiteSim:
 
     def _mock_tick(self):
         cur = self.gate.published.at(self.now)
-        self._send('joint_states', self._manager_joints, cur[1].copy(), self._gen)
+        if cur is not None:           # (else it stands where it was)
+            self._mock_q = cur[1].copy()
+        self._send('joint_states', self._manager_joints, self._mock_q, self._gen)
         self.at(self.now + 10 * MS, self._mock_tick)
 
     # ------------------------------------------------------------------ the manager
@@ -229,6 +254,8 @@ class SuiteSim:
                                clock=lambda: self.now)
         self._asked = None
         self._hold_flight = self._grant_flight = False
+        self.ex.set_linked(False, self.now)     # until discovery matches it with kinematics
+        self.at(self.now + self.delays.match(self.rng), self._manager_linked, gen)
         order = list(LATCHED)
         self.rng.shuffle(order)
         for what in order:
@@ -255,6 +282,11 @@ class SuiteSim:
 
     def _alive(self, gen: int) -> bool:
         return gen == self._gen and gen != 0
+
+    def _manager_linked(self, gen):
+        if self._alive(gen):
+            self.ex.set_linked(True, self.now)
+            self._after()
 
     def _manager_trajectory(self, gen):
         if self._alive(gen):
@@ -365,12 +397,18 @@ def restarted_mid_run(mechanism, actuator, trajectory, seed: int, **kw) -> Outco
     sim.run_until(sim.now + rng.randint(1500, 3000) * MS)
     sim.new_manager()
     sim.run_until(sim.now + 20_000 * MS, lambda: sim.ex.phase == 'fault')
+    fault_ns = sim.now
     sim.run_until(sim.now + 500 * MS)
     for _ in range(50):
         ok, msg = sim.reset()
         if ok or not msg.startswith('cannot reset: no '):
             break
         sim.run_until(sim.now + 200 * MS)
+    c = sim.commands
+    q = c.values[(c.t_ns >= fault_ns) & (c.t_ns <= sim.now)]
+    at = c.at(fault_ns)
+    if at is not None and len(q):
+        sim.out.moved_in_fault = float(np.abs(q - at[1]).max())
     sim.run_until(sim.now + 20_000 * MS,
                   lambda: sim.ex.phase == 'done' and sim.core.state_at(sim.now) == 'done')
     return sim.outcome()
