@@ -25,4 +25,5 @@ def test_a_restarted_manager_recovers_whatever_the_order_of_events(suite, seed):
     # answered in the fault and followed, a reset before the link); 0 of 1000 fail now
     out = restarted_mid_run(*suite, seed)
     assert out.refusals == [], (out.refusals[:2], out.manager_log[-12:])
+    assert out.moved_in_fault <= 1e-12, out.manager_log[-12:]    # the robot stands still
     assert (out.planner_state, out.manager_phase) == ('done', 'done'), out.manager_log[-12:]

@@ -395,6 +395,37 @@ def test_a_plan_from_the_start_answered_in_the_fault_is_not_followed(setup):
     assert ex.cached_answer(dataclasses.replace(req, request_id=99)) is not None
 
 
+@pytest.mark.parametrize('held_first', [True, False])
+def test_a_late_manager_commands_delta_where_the_controller_holds_it(setup, held_first):
+    # the measured delta is quantized (40 um) and within that of the command: a manager
+    # just started forwards delta where kinematics' latched end says the controller holds
+    # it, whichever comes first, and waits a moment for that end after the link
+    mech, act, traj = setup
+    core = PlannerCore(traj)
+    core.start(0)
+    core.continue_(50 * MS)
+    now = int(traj.vertex_times[1] * 1e9) + 2000 * MS
+    assert core.state_at(now) == 'waiting_at_vertex 1'
+    ex = PlanExecutor(mech, act, 'discrete')
+    ex.set_linked(False, now)
+    ex.set_trajectory(traj)
+    theta, _ = mech.inverse_kinematics(np.asarray(traj.segments[1].pose_at(0.0)), 0.01234)
+    held = np.concatenate([theta, [0.01234]])
+    if held_first:
+        ex.on_commanded_end(held, now - 1000 * MS)
+    ex.on_measured(0.01236, 0.0, now)
+    ex.set_linked(True, now)
+    first = ex.on_chunk(core.chunk(now + 10 * MS), now + 10 * MS)
+    assert ex.phase == 'fault' and 'started during a run' in ex.fault
+    if held_first:
+        assert np.all(first.delta == held[3])
+    else:
+        assert first is None              # waiting for where the controller holds
+        ex.on_commanded_end(held, now - 1000 * MS)
+    out = ex.on_chunk(core.chunk(now + 20 * MS), now + 20 * MS)
+    assert np.all(out.delta == held[3])
+
+
 def test_a_reset_waits_until_kinematics_takes_the_task_trajectories(setup):
     # a manager just started may not be matched with kinematics yet (discovery pairs the
     # processes one by one): a reset then would plan and start a move whose first samples

@@ -66,6 +66,10 @@ __all__ = ['check_strategy', 'compute', 'Move', 'PlanExecutor', 'PlanRequest', '
 
 #: verified plans the executor keeps for repeated runs (:meth:`PlanExecutor.cached_answer`)
 PLAN_CACHE_SIZE = 16
+#: how long a manager just linked to kinematics waits for kinematics' latched commanded end
+#: (where the controller holds) before it forwards anything between runs (ns); it normally
+#: comes within milliseconds of the link, and never when nothing was sent yet
+HELD_WAIT_NS = 500_000_000
 
 #: strategies the node suite refuses, with the reason
 OFFLINE_ONLY = {
@@ -199,6 +203,7 @@ class PlanExecutor:
         self.measured_ns: Optional[int] = None
         self.planner_state: Optional[str] = None
         self.linked = True                       # something takes /task_trajectory (set_linked)
+        self.linked_ns: Optional[int] = None     # ... since then (ns)
         self.want_hold = False                   # ask the planner to hold
         self.want_resume = False                 # ask the planner to resume (after reset)
         self.recovering = False                  # the settling is a reset's, not a vertex's
@@ -486,6 +491,16 @@ class PlanExecutor:
         q = np.asarray(q, dtype=float).reshape(-1)
         if q.shape == (4,) and np.all(np.isfinite(q)):
             self.held_q, self.held_ns = q.copy(), int(stamp_ns)
+            if self.sent.end_ns() is None and self.phase in ('idle', 'done', 'fault') and \
+                    self.measured is not None:
+                # a manager just started, nothing forwarded yet: delta is commanded where
+                # the controller holds it, not where it is measured (within the actuator's
+                # error), so that the first samples forwarded continue what it has
+                self.delta_cmd = self.target = float(q[3])
+
+    def _standing_delta(self) -> float:
+        """Return delta (m) where the controller holds it, else the measured one."""
+        return float(self.held_q[3]) if self.held_q is not None else float(self.measured[0])
 
     def _stands_away(self, t_ns: int, pose, delta: float) -> Optional[str]:
         """
@@ -657,6 +672,8 @@ class PlanExecutor:
         watchdogs and the settle timeout cover a kinematics that disappears.
         """
         was, self.linked = self.linked, bool(linked)
+        if self.linked and not was:
+            self.linked_ns = int(now_ns)
         if self.linked and not was and self.planner_state is not None:
             self.on_planner_state(self.planner_state, now_ns)
 
@@ -771,9 +788,10 @@ class PlanExecutor:
             self._fault(f'the manager started during a run (planner at motion time '
                         f'{float(chunk.tau[0]):.3f} s, {self.planner_state}); reset to '
                         f'recover')
-            # not this manager's run: no plan of its own applies; delta stays as measured
+            # not this manager's run: no plan of its own applies; delta stays where the
+            # controller holds it (else as measured)
             self.segplans, self.plan = {}, None
-            self.delta_cmd = self.target = float(self.measured[0])
+            self.delta_cmd = self.target = self._standing_delta()
         elif (self.phase == 'fault' and self.start_in_fault) or (
                 self.phase in ('idle', 'done') and
                 _vertex(self.planner_state or '') == ('waiting_at_vertex', 0)):
@@ -949,7 +967,13 @@ class PlanExecutor:
         if self.phase in ('idle', 'done', 'fault'):
             # not running: nothing that would jump from where the robot stands (the first
             # bring-up away from the start, a stop short of the vertex the planner waits
-            # at); the start, or the reset, approaches it
+            # at); the start, or the reset, approaches it. A manager just started waits
+            # a moment for where the controller holds (the latched topic and the link to
+            # kinematics come in any order): not from the measured positions, which are
+            # within the actuators' resolution of it, when the controller has something
+            if self.held_q is None and self.sent.end_ns() is None and \
+                    self.linked_ns is not None and now_ns - self.linked_ns < HELD_WAIT_NS:
+                return None
             away = self._stands_away(int(t[0]), pose[0], float(delta[0]))
             if away and away != self.away:
                 self.log.append(f'nothing forwarded while {self.phase}: {away}; a start or '
@@ -1002,8 +1026,13 @@ class PlanExecutor:
         if positions is not None:
             self.measured_q = np.asarray(positions, dtype=float).reshape(4)
         if self.measured is None and self.phase in ('idle', 'done'):
-            self.delta_cmd = self.target = float(delta)   # command what the robot has
-            self.log.append(f'measured delta {delta:.5f} m taken as the commanded one')
+            if self.held_q is not None:       # command what the controller holds
+                self.delta_cmd = self.target = float(self.held_q[3])
+                self.log.append(f'delta {self.delta_cmd:.5f} m where the controller holds it '
+                                f'taken as the commanded one (measured {delta:.5f} m)')
+            else:                             # (nothing sent yet) command what the robot has
+                self.delta_cmd = self.target = float(delta)
+                self.log.append(f'measured delta {delta:.5f} m taken as the commanded one')
             self.measured, self.measured_ns = (delta, velocity), now_ns
             if self.trajectory is not None and self.phase == 'idle':
                 self._request_plan(0, self.delta_cmd)

@@ -6,7 +6,8 @@ The real pieces, :class:`~rrr_redundancy.runtime.planner.PlannerCore` (the plann
 :class:`~rrr_redundancy.runtime.trajectory_gate.TrajectoryGate` (kinematics' checks), are
 wired as the nodes wire them, and every message between them is delivered after a random
 delay, in order per topic as DDS delivers one writer's samples, while the topics overtake
-each other. The mock follows what kinematics accepted exactly. A run can kill the manager
+each other. The mock follows what kinematics accepted exactly, and reads it back quantized
+at the mock driver's resolution. A run can kill the manager
 and start a new one, which gets the latched topics again (the trajectory, the planner's
 state history, kinematics' commanded end) in a random order.
 
@@ -34,6 +35,7 @@ from typing import Callable, List, Optional, Tuple
 import numpy as np
 
 from ..runtime.executor import compute, PlanExecutor
+from ..runtime.mock import RESOLUTION
 from ..runtime.planner import PlannerCore
 from ..runtime.timeline import Timeline
 from ..runtime.trajectory_gate import smooth_stop, TrajectoryGate
@@ -240,7 +242,9 @@ class SuiteSim:
         cur = self.gate.published.at(self.now)
         if cur is not None:           # (else it stands where it was)
             self._mock_q = cur[1].copy()
-        self._send('joint_states', self._manager_joints, self._mock_q, self._gen)
+        r = np.asarray(RESOLUTION)
+        self._send('joint_states', self._manager_joints, np.round(self._mock_q / r) * r,
+                   self._gen)
         self.at(self.now + 10 * MS, self._mock_tick)
 
     # ------------------------------------------------------------------ the manager
