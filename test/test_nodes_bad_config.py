@@ -144,6 +144,7 @@ def test_nothing_unsafe_was_commanded(suite):
     ('kinematics', None, 'det_hard:=fast', "expecting type 'DOUBLE'"),
     ('mock_driver', None, 'update_rate_hz:=1e9', 'out of range'),
     ('trajectory_planner', None, 'trajectory:=t_IV', "no trajectory named ['t_IV']"),
+    ('hardware_interface', None, "joints:=['j1', 'j2', 'j3', ' ']", 'needs the 4 distinct'),
 ])
 def test_bad_start_up_configuration_stops_the_node_with_a_message(tmp_path, node, text,
                                                                   override, words):

@@ -47,16 +47,12 @@ from trajectory_msgs.msg import JointTrajectory
 
 from .common import finite_list, ManagedParamNode, run, STREAM_QOS, TRAJECTORY_QOS
 from ..runtime.hardware_gate import HardwareGate
-from ..runtime.joint_map import JointReader
+from ..runtime.joint_map import check_joint_names, JointReader
 from ..runtime.jtc import TrajectoryArrays
 from ..runtime.messages import as_arrays, joint_state_of, trajectory_bytes
 from ..runtime.trajectory_gate import JOINT_NAMES
 
 CONTROLLER_TYPES = ('joint_trajectory_controller', 'forward_command_controller')
-
-
-def _four_names(v):
-    return None if len(v) == 4 and len(set(v)) == 4 else f'needs 4 distinct names, got {v}'
 
 
 class HardwareInterface(ManagedParamNode):
@@ -75,10 +71,10 @@ class HardwareInterface(ManagedParamNode):
             else 'forward_position_controller')
         self.joints = list(self.param('joints', list(JOINT_NAMES), 'hardware joint names, in '
                                       "the controller's order", read_only=True,
-                                      validator=_four_names))
+                                      validator=check_joint_names))
         self.sources = list(self.param('trajectory_names', list(JOINT_NAMES), 'the '
                                        '/actuator_trajectory name of each of joints (same '
-                                       'order)', read_only=True, validator=_four_names))
+                                       'order)', read_only=True, validator=check_joint_names))
         lower = self.param('lower', [-2 * math.pi] * 3 + [-0.5], 'position limits, lower',
                            validator=finite_list(4), read_only=True)
         upper = self.param('upper', [2 * math.pi] * 3 + [0.5], 'position limits, upper',
