@@ -38,7 +38,10 @@ def test_kinematics_subscribes_to_task_trajectories_after_the_first_joint_states
             pub.publish(joint_state_bytes(JOINT_NAMES, [0.1, 0.2, 0.3, 0.0], None,
                                           mon.get_clock().now().nanoseconds))
             session.spin_for(0.05)
-        log = process_group.logs['kinematics'].read_text(encoding='utf-8')
-        assert '/joint_states received: taking /task_trajectory' in log
+        # the subscription can be in the graph before the line that follows it in the node
+        # is written (seen in 1 of 10 fresh-clone runs): wait for the line, bounded
+        path = process_group.logs['kinematics']
+        session.spin_until(lambda: '/joint_states received: taking /task_trajectory' in
+                           path.read_text(encoding='utf-8'), 10.0, "kinematics' log line")
     finally:
         close_session(session)
