@@ -1,7 +1,7 @@
 # Parameters of the node suite with the mock driver (ROS 2 params-file format). Used by
 # rrr_bringup, launch/mock.launch.py and `ros2 run rrr_redundancy <node> --ros-args
 # --params-file`. Every node also starts without it (same defaults). SI units: m, rad, s.
-trajectory_planner:
+/**/trajectory_planner:
   ros__parameters:
     trajectories_file: ''          # '' = the installed config/trajectories.yaml
     trajectory: t_I
@@ -16,7 +16,7 @@ trajectory_planner:
     hold_ramp_time: 0.2            # s, hold/resume ramp of the motion clock
     path_dt: 0.01                  # s, sampling of /planned_path
     manager_timeout: 0.5           # s, hold when the manager's heartbeat stops
-redundancy_manager:
+/**/redundancy_manager:
   ros__parameters:
     strategy: discrete
     v_max: 3.0                     # m/s, delta
@@ -31,7 +31,7 @@ redundancy_manager:
     state_timeout: 0.5             # s, fault (and hold) when /joint_states is silent in a run
     planner_timeout: 0.5           # s, fault when /ee_trajectory is silent in a run
     lead_time: 0.045               # s, a change of delta's schedule starts this long after now
-kinematics:
+/**/kinematics:
   ros__parameters:
     det_hard: 0.002                # refuse trajectories with |det A| below this
     theta_min: [-6.283185307179586, -6.283185307179586, -6.283185307179586]
@@ -44,7 +44,7 @@ kinematics:
     starvation_margin: 0.08        # s, stop when the trajectory ends this soon in motion
     state_timeout: 1.0             # s, stop and refuse when /joint_states is silent
     monitor_rate_hz: 100.0         # /actuator_setpoints
-mock_driver:
+/**/mock_driver:
   ros__parameters:
     controller: joint_trajectory_controller   # takes /<controller>/joint_trajectory
     update_rate_hz: 1000.0         # the simulated controller_manager

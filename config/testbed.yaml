@@ -8,7 +8,7 @@
     # joint_state_broadcaster publishes them: the manager and kinematics read /joint_states
     # by them, in any order, and ignore every other joint (hardware_interface: joints below)
     joint_names: [theta_1, theta_2, theta_3, delta]
-trajectory_planner:
+/**/trajectory_planner:
   ros__parameters:
     trajectory: t_I
     phi: 0.0
@@ -19,7 +19,7 @@ trajectory_planner:
     vertex_handshake: true
     hold_ramp_time: 0.2
     manager_timeout: 0.5           # s, hold when the manager's heartbeat stops
-redundancy_manager:
+/**/redundancy_manager:
   ros__parameters:
     strategy: discrete
     v_max: 3.0
@@ -30,14 +30,14 @@ redundancy_manager:
     settle_timeout: 5.0
     state_timeout: 0.5             # s, fault (and hold) when /joint_states is silent in a run
     planner_timeout: 0.5
-kinematics:
+/**/kinematics:
   ros__parameters:
     det_hard: 0.002
     v_max: [20.0, 20.0, 20.0, 3.0]
     a_max: [2000.0, 2000.0, 2000.0, 20.0]
     min_lead_time: 0.025
     state_timeout: 1.0             # the backstop; the hardware interface trips at 0.1 s
-hardware_interface:
+/**/hardware_interface:
   ros__parameters:
     controller_type: joint_trajectory_controller   # or forward_command_controller
     controller: joint_trajectory_controller

@@ -1,7 +1,7 @@
 """
 Launch the node suite with the mock driver (one process per node), params config/mock.yaml.
 
-    ros2 launch rrr_redundancy mock.launch.py [params_file:=...]
+    ros2 launch rrr_redundancy mock.launch.py [params_file:=...] [namespace:=bed_a]
 
 Where ``ros2 launch`` is not available, ``rrr_bringup`` runs the same nodes in one process.
 """

@@ -1,7 +1,7 @@
 """
 Launch the node suite on the test bed: hardware_interface instead of mock_driver.
 
-    ros2 launch rrr_redundancy testbed.launch.py [params_file:=...]
+    ros2 launch rrr_redundancy testbed.launch.py [params_file:=...] [namespace:=bed_a]
 
 ros2_control (controller_manager with joint_state_broadcaster and a
 joint_trajectory_controller named as the ``controller`` parameter) is started separately

@@ -4,8 +4,8 @@ __all__ = ['suite_description']
 
 
 #: without a hardware_interface, the mock's JTC takes kinematics' trajectories directly
-REMAPS = {'mock_driver': [('/joint_trajectory_controller/joint_trajectory',
-                           '/actuator_trajectory')]}
+REMAPS = {'mock_driver': [('joint_trajectory_controller/joint_trajectory',
+                           'actuator_trajectory')]}
 
 
 def suite_description(nodes, params_name):
@@ -13,7 +13,9 @@ def suite_description(nodes, params_name):
     Return a LaunchDescription running ``nodes`` (executable = node name) with a params file.
 
     ``params_name`` is a file of the installed ``config/`` (``mock.yaml``, ``testbed.yaml``),
-    overridable with the launch argument ``params_file:=...``. Each node runs in its SROS2
+    overridable with the launch argument ``params_file:=...``; every node runs in the
+    namespace of the launch argument ``namespace:=...`` (default: the root), where its
+    topics and services are (they are relative). Each node runs in its SROS2
     enclave (``--enclave /rrr_redundancy/<node>``, which takes effect only with
     ``ROS_SECURITY_ENABLE=true``; docs/security.md). ``hardware_interface`` is a managed
     node: it is configured at once (activating it is the operator's step), and when its
@@ -37,16 +39,17 @@ def suite_description(nodes, params_name):
     default = os.path.join(get_package_share_directory('rrr_redundancy'), 'config',
                            params_name)
     params = LaunchConfiguration('params_file')
+    namespace = LaunchConfiguration('namespace')
     actions = []
     for name in nodes:
         common = {'package': 'rrr_redundancy', 'executable': name, 'name': name,
-                  'output': 'screen', 'parameters': [params],
+                  'namespace': namespace, 'output': 'screen', 'parameters': [params],
                   'remappings': REMAPS.get(name, []) if direct else [],
                   'ros_arguments': ['--enclave', enclave_of(name)]}
         if name != 'hardware_interface':
             actions.append(Node(**common))
             continue
-        hw = LifecycleNode(namespace='', **common)
+        hw = LifecycleNode(**common)
         configure = EmitEvent(event=ChangeState(lifecycle_node_matcher=matches_action(hw),
                                                 transition_id=Transition.TRANSITION_CONFIGURE))
         actions += [hw, configure,      # (launch_ros waits for its change_state service)
@@ -55,4 +58,7 @@ def suite_description(nodes, params_name):
                             reason='hardware_interface exited'))]))]
     return LaunchDescription(
         [DeclareLaunchArgument('params_file', default_value=default,
-                               description='ROS 2 params file of the suite')] + actions)
+                               description='ROS 2 params file of the suite'),
+         DeclareLaunchArgument('namespace', default_value='',
+                               description="the suite's namespace (e.g. bed_a); '' = root")]
+        + actions)

@@ -170,7 +170,7 @@ def test_the_description_the_controllers_and_the_suite_agree(controllers, descri
     jtc = controllers['joint_trajectory_controller']['ros__parameters']
     jsb = controllers['joint_state_broadcaster']['ros__parameters']
     bed = yaml.safe_load((CONFIG / 'testbed.yaml').read_text())
-    hw = bed['hardware_interface']['ros__parameters']
+    hw = bed['/**/hardware_interface']['ros__parameters']
     names = bed['/**']['ros__parameters']['joint_names']
     joints = description.findall('ros2_control/joint')
     assert [j.get('name') for j in joints] == jtc['joints'] == jsb['joints'] == names
@@ -187,7 +187,7 @@ def test_the_description_the_controllers_and_the_suite_agree(controllers, descri
         limits = {p.get('name'): float(p.text) for p in j.findall('command_interface/param')}
         assert (limits['min'], limits['max']) == (lo, hi), j.get('name')
     # the initial positions: where the mock starts (t_I's first pose, delta 0)
-    mock = yaml.safe_load((CONFIG / 'mock.yaml').read_text())['mock_driver']['ros__parameters']
+    mock = yaml.safe_load((CONFIG / 'mock.yaml').read_text())['/**/mock_driver']['ros__parameters']
     mech = Mechanism.from_yaml(config_file('mechanism.yaml'))
     theta, _ = mech.inverse_kinematics(np.array(mock['initial_pose']), mock['initial_delta'])
     initial = [float(j.find("state_interface[@name='position']/param[@name='initial_value']")

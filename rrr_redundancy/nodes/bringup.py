@@ -29,7 +29,7 @@ from ..config import config_file
 
 #: the JTC topic the mock driver takes (without a hardware_interface in between, remapped
 #: to kinematics' /actuator_trajectory)
-MOCK_JTC_TOPIC = '/joint_trajectory_controller/joint_trajectory'
+MOCK_JTC_TOPIC = 'joint_trajectory_controller/joint_trajectory'
 
 
 def main(args=None):
@@ -45,7 +45,7 @@ def main(args=None):
     if not hardware:                      # the mock's JTC takes kinematics' trajectories
         if '--ros-args' not in argv:
             argv.append('--ros-args')
-        argv += ['-r', f'mock_driver:{MOCK_JTC_TOPIC}:=/actuator_trajectory']
+        argv += ['-r', f'mock_driver:{MOCK_JTC_TOPIC}:=actuator_trajectory']
     classes = (TrajectoryPlanner, RedundancyManager, Kinematics,
                HardwareInterface if hardware else MockDriver)
 

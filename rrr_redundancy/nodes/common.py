@@ -148,7 +148,7 @@ class ParamNode(Node):
         self._tighten: Dict[str, str] = {}       # tighten-only safety limits: 'up', 'down'
         self.ready = False   # set at the end of the subclass's __init__
         self.add_on_set_parameters_callback(self._validate)
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, 'diagnostics', 10)
 
     def param(self, name: str, default, description: str, lo=None, hi=None, step=0.0,
               read_only: bool = False, validator=None, tighten: Optional[str] = None):

@@ -134,16 +134,16 @@ class HardwareInterface(ManagedParamNode):
         made = self.made
         if self.kind == CONTROLLER_TYPES[0]:
             self.pub = self.create_publisher(JointTrajectory,
-                                             f'/{self.controller}/joint_trajectory',
+                                             f'{self.controller}/joint_trajectory',
                                              TRAJECTORY_QOS)
         else:
             self.pub = self.create_publisher(Float64MultiArray,
-                                             f'/{self.controller}/commands', 10)
+                                             f'{self.controller}/commands', 10)
             made.append(self.create_timer(1.0 / self.rate, self.on_command_tick))
         made.append(self.pub)
-        made.append(self.create_subscription(JointTrajectory, '/actuator_trajectory',
+        made.append(self.create_subscription(JointTrajectory, 'actuator_trajectory',
                                              self.on_trajectory, TRAJECTORY_QOS, raw=True))
-        made.append(self.create_subscription(JointState, '/joint_states', self.on_state,
+        made.append(self.create_subscription(JointState, 'joint_states', self.on_state,
                                              STREAM_QOS, raw=True))
         made.append(self.create_timer(0.01, self.on_watchdog))
         made.append(self.create_timer(1.0, self.publish_diagnostics))

@@ -94,12 +94,12 @@ class Kinematics(ParamNode):
         self.sender = Sender(min_lead_ns, SAFETY_PERIOD_NS, a_max=self.gate.a_max)
         self.monitor_period = 1.0 / rate
         self.monitor_timer = None         # only while /actuator_setpoints has a subscriber
-        self.traj_pub = self.create_publisher(JointTrajectory, '/actuator_trajectory',
+        self.traj_pub = self.create_publisher(JointTrajectory, 'actuator_trajectory',
                                               TRAJECTORY_QOS)
-        self.pub = self.create_publisher(JointState, '/actuator_setpoints', STREAM_QOS)
+        self.pub = self.create_publisher(JointState, 'actuator_setpoints', STREAM_QOS)
         self.end_pub = self.create_publisher(JointState, '~/commanded_end', COMMANDED_END_QOS)
         self.task_sub = None              # from the first /joint_states on (on_joints)
-        self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS,
+        self.create_subscription(JointState, 'joint_states', self.on_joints, STREAM_QOS,
                                  raw=True)      # (its four positions, for the watchdog)
         self.last_error_ns = self.last_log_ns = self.last_refusal_ns = 0
         self.log_refused = 0
@@ -223,7 +223,7 @@ class Kinematics(ParamNode):
             self.sender.forget()          # the controller may have restarted: it has nothing
         self.state_dog.feed(now)
         if self.task_sub is None:
-            self.task_sub = self.create_subscription(JointTrajectory, '/task_trajectory',
+            self.task_sub = self.create_subscription(JointTrajectory, 'task_trajectory',
                                                      self.on_task, TRAJECTORY_QOS, raw=True)
             self.get_logger().info('/joint_states received: taking /task_trajectory')
 

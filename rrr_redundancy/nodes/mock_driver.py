@@ -127,10 +127,10 @@ class MockDriver(ParamNode):
         self.delay_ns = 0
         self.tracker = MeasuredPose(self.mech, self.act.measured(), pose0)   # FK follower
         self.stats_reset()
-        self.js_pub = self.create_publisher(JointState, '/joint_states', STREAM_QOS)
-        self.pose_pub = self.create_publisher(PoseStamped, '/ee_pose_measured', STREAM_QOS)
-        self.marker_pub = self.create_publisher(MarkerArray, '/mechanism_markers', 1)
-        self.create_subscription(JointTrajectory, f'/{controller}/joint_trajectory',
+        self.js_pub = self.create_publisher(JointState, 'joint_states', STREAM_QOS)
+        self.pose_pub = self.create_publisher(PoseStamped, 'ee_pose_measured', STREAM_QOS)
+        self.marker_pub = self.create_publisher(MarkerArray, 'mechanism_markers', 1)
+        self.create_subscription(JointTrajectory, f'{controller}/joint_trajectory',
                                  self.on_trajectory, TRAJECTORY_QOS, raw=True)
         self.create_timer(1.0 / js_rate, self.on_update)
         if self.markers_rate > 0.0:

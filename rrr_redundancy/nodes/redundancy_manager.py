@@ -125,25 +125,25 @@ class RedundancyManager(ParamNode):
                                timeout, state_timeout, planner_timeout,
                                lead_ns=int(round(lead * 1e9)), clock=self.now_ns,
                                approach=approach)
-        self.task_pub = self.create_publisher(JointTrajectory, '/task_trajectory',
+        self.task_pub = self.create_publisher(JointTrajectory, 'task_trajectory',
                                               TRAJECTORY_QOS)
         self.ex.set_linked(False, self.now_ns())        # until kinematics is matched
         self.state_pub = self.create_publisher(String, '~/state', LATCHED_QOS)
-        self.continue_client = self.create_client(Trigger, '/trajectory_planner/continue')
-        self.pass_client = self.create_client(Trigger, '/trajectory_planner/pass_next_vertex')
-        self.hold_client = self.create_client(SetBool, '/trajectory_planner/hold')
+        self.continue_client = self.create_client(Trigger, 'trajectory_planner/continue')
+        self.pass_client = self.create_client(Trigger, 'trajectory_planner/pass_next_vertex')
+        self.hold_client = self.create_client(SetBool, 'trajectory_planner/hold')
         self.create_service(Trigger, '~/reset', self.on_reset)
         self.hold_in_flight = None
         self.last_timer_ns = None
-        self.create_subscription(Path, '/planned_vertices', self.on_vertices, PATH_QOS)
-        self.create_subscription(JointTrajectory, '/ee_trajectory', self.on_ee_trajectory,
+        self.create_subscription(Path, 'planned_vertices', self.on_vertices, PATH_QOS)
+        self.create_subscription(JointTrajectory, 'ee_trajectory', self.on_ee_trajectory,
                                  TRAJECTORY_QOS, raw=True)
-        self.create_subscription(String, '/trajectory_planner/state', self.on_planner_state,
+        self.create_subscription(String, 'trajectory_planner/state', self.on_planner_state,
                                  LATCHED_QOS)
         self.refused = self.received = self.published = 0
-        self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS,
+        self.create_subscription(JointState, 'joint_states', self.on_joints, STREAM_QOS,
                                  raw=True)
-        self.create_subscription(JointState, '/kinematics/commanded_end',
+        self.create_subscription(JointState, 'kinematics/commanded_end',
                                  self.on_commanded_end, COMMANDED_END_QOS)
         self.in_flight = None
         self.last_state = None
@@ -325,7 +325,7 @@ class RedundancyManager(ParamNode):
             return False
         ns = self.get_namespace()
         return any(i.node_name == KINEMATICS and i.node_namespace == ns
-                   for i in self.get_subscriptions_info_by_topic('/task_trajectory'))
+                   for i in self.get_subscriptions_info_by_topic(self.task_pub.topic_name))
 
     def on_reset(self, request, response):
         """Leave a fault: the explicit restart (see PlanExecutor.reset)."""

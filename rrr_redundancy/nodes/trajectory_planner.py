@@ -78,12 +78,12 @@ class TrajectoryPlanner(ParamNode):
             'manager_timeout', 0.5, 'with vertex_handshake: hold when /redundancy_manager/'
             'state (a 20 Hz heartbeat) is silent this long or shows a fault (s)',
             1e-3, 60.0, tighten='down'))
-        self.pose_pub = self.create_publisher(PoseStamped, '/ee_pose_setpoint', STREAM_QOS)
-        self.traj_pub = self.create_publisher(JointTrajectory, '/ee_trajectory',
+        self.pose_pub = self.create_publisher(PoseStamped, 'ee_pose_setpoint', STREAM_QOS)
+        self.traj_pub = self.create_publisher(JointTrajectory, 'ee_trajectory',
                                               TRAJECTORY_QOS)
         self.state_pub = self.create_publisher(String, '~/state', LATCHED_QOS)
-        self.path_pub = self.create_publisher(Path, '/planned_path', PATH_QOS)
-        self.vertices_pub = self.create_publisher(Path, '/planned_vertices', PATH_QOS)
+        self.path_pub = self.create_publisher(Path, 'planned_path', PATH_QOS)
+        self.vertices_pub = self.create_publisher(Path, 'planned_vertices', PATH_QOS)
         self.create_service(Trigger, '~/start', self.on_start)
         self.create_service(SetBool, '~/hold', self.on_hold)
         self.create_service(Trigger, '~/continue', self.on_continue)
@@ -98,7 +98,7 @@ class TrajectoryPlanner(ParamNode):
         self.samples = 0
         self.load(self.values())
         self.start_timer(self.get_parameter('monitor_rate_hz').value)
-        self.create_subscription(String, '/redundancy_manager/state', self.on_manager_state,
+        self.create_subscription(String, 'redundancy_manager/state', self.on_manager_state,
                                  LATCHED_QOS)
         self.manager_state = ''
         self.manager_hold = ''        # the reason of the current episode ('' = none)

@@ -55,9 +55,9 @@ class Visualizer(ParamNode):
         self.tracker = None               # from the first reading on
         self.q = None
         self.readings = self.refused = 0
-        self.pose_pub = self.create_publisher(PoseStamped, '/ee_pose_measured', STREAM_QOS)
-        self.marker_pub = self.create_publisher(MarkerArray, '/mechanism_markers', 1)
-        self.create_subscription(JointState, '/joint_states', self.on_joints, STREAM_QOS,
+        self.pose_pub = self.create_publisher(PoseStamped, 'ee_pose_measured', STREAM_QOS)
+        self.marker_pub = self.create_publisher(MarkerArray, 'mechanism_markers', 1)
+        self.create_subscription(JointState, 'joint_states', self.on_joints, STREAM_QOS,
                                  raw=True)
         self.create_timer(1.0 / rate, self.publish_markers)
         self.create_timer(1.0, self.publish_diagnostics)

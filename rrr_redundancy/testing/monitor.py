@@ -53,21 +53,21 @@ class Monitor(Node):
         self.diagnostics: Dict[str, Dict[str, str]] = {}
         self.seen = set()            # topics received at least once
         sub = self.create_subscription
-        sub(PoseStamped, '/ee_pose_setpoint', self.on_setpoint, RECORD_QOS)
-        sub(JointState, '/actuator_setpoints', self.on_actuator_setpoint, RECORD_QOS)
-        sub(JointTrajectory, '/ee_trajectory', self.on_ee, RECORD_QOS, raw=True)
-        sub(JointTrajectory, '/task_trajectory', self.on_task, RECORD_QOS, raw=True)
+        sub(PoseStamped, 'ee_pose_setpoint', self.on_setpoint, RECORD_QOS)
+        sub(JointState, 'actuator_setpoints', self.on_actuator_setpoint, RECORD_QOS)
+        sub(JointTrajectory, 'ee_trajectory', self.on_ee, RECORD_QOS, raw=True)
+        sub(JointTrajectory, 'task_trajectory', self.on_task, RECORD_QOS, raw=True)
         if record_measured:
-            sub(PoseStamped, '/ee_pose_measured', self.on_measured, RECORD_QOS)
-            sub(JointState, '/joint_states', self.on_joints, RECORD_QOS)
+            sub(PoseStamped, 'ee_pose_measured', self.on_measured, RECORD_QOS)
+            sub(JointState, 'joint_states', self.on_joints, RECORD_QOS)
         if record_commands:
-            sub(JointTrajectory, '/actuator_trajectory', self.on_actuators, RECORD_QOS,
+            sub(JointTrajectory, 'actuator_trajectory', self.on_actuators, RECORD_QOS,
                 raw=True)
-        sub(String, '/trajectory_planner/state', self.on_planner_state, LATCHED_QOS)
-        sub(String, '/redundancy_manager/state', self.on_manager_state, LATCHED_QOS)
-        sub(DiagnosticArray, '/diagnostics', self.on_diagnostics, 50)
-        self.start_client = self.create_client(Trigger, '/trajectory_planner/start')
-        self.hold_client = self.create_client(SetBool, '/trajectory_planner/hold')
+        sub(String, 'trajectory_planner/state', self.on_planner_state, LATCHED_QOS)
+        sub(String, 'redundancy_manager/state', self.on_manager_state, LATCHED_QOS)
+        sub(DiagnosticArray, 'diagnostics', self.on_diagnostics, 50)
+        self.start_client = self.create_client(Trigger, 'trajectory_planner/start')
+        self.hold_client = self.create_client(SetBool, 'trajectory_planner/hold')
         self.param_clients = {}
 
     def on_setpoint(self, msg):
@@ -141,14 +141,14 @@ class Monitor(Node):
         """Return a SetParameters client of /<node>."""
         if node not in self.param_clients:
             self.param_clients[node] = self.create_client(SetParameters,
-                                                          f'/{node}/set_parameters')
+                                                          f'{node}/set_parameters')
         return self.param_clients[node]
 
     def lifecycle_client(self, node):
         """Return a lifecycle ChangeState client of /<node>."""
         key = ('change_state', node)
         if key not in self.param_clients:
-            self.param_clients[key] = self.create_client(ChangeState, f'/{node}/change_state')
+            self.param_clients[key] = self.create_client(ChangeState, f'{node}/change_state')
         return self.param_clients[key]
 
 
@@ -216,7 +216,7 @@ class Session:
         req = ChangeState.Request()
         req.transition.label = transition        # (looked up in the current state)
         return bool(self.call(self.mon.lifecycle_client(node), req, timeout,
-                              f'/{node}/change_state').success)
+                              f'{node}/change_state').success)
 
     def wait_ready(self, timeout=30.0):
         """Wait until the planner and the manager are up and every stream is received."""
@@ -234,7 +234,7 @@ class Session:
         req = SetParameters.Request()
         req.parameters = [Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]
         assert all(isinstance(p, ParameterMsg) for p in req.parameters)
-        res = self.call(self.mon.param_client(node), req, timeout, f'/{node}/set_parameters',
+        res = self.call(self.mon.param_client(node), req, timeout, f'{node}/set_parameters',
                         retries=2)
         return [(r.successful, r.reason) for r in res.results]
 

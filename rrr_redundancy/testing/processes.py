@@ -196,7 +196,7 @@ def remove_unused_segments(before):
 
 #: the mock driver, standing in for controller_manager, takes kinematics' trajectories on
 #: its JTC topic when no hardware_interface sits between them
-MOCK_DIRECT = ('-r', '/joint_trajectory_controller/joint_trajectory:=/actuator_trajectory')
+MOCK_DIRECT = ('-r', 'joint_trajectory_controller/joint_trajectory:=actuator_trajectory')
 
 
 def _kill_group(pgid: int):
@@ -210,7 +210,9 @@ def _kill_group(pgid: int):
 class ProcessGroup:
     """Node processes started together, stopped and cleaned up together."""
 
-    def __init__(self, log_dir: Optional[str] = None, env: Optional[Dict[str, str]] = None):
+    def __init__(self, log_dir: Optional[str] = None, env: Optional[Dict[str, str]] = None,
+                 namespace: Optional[str] = None):
+        self.namespace = namespace               # every node's, when given (``/bed_a``)
         self.procs: List[subprocess.Popen] = []
         self.names: List[str] = []
         self.log_dir = Path(log_dir) if log_dir else None
@@ -232,8 +234,9 @@ class ProcessGroup:
         name = name or node
         if extra is None:
             extra = MOCK_DIRECT if node == 'mock_driver' else ()
+        ns = ('-r', f'__ns:={self.namespace}') if self.namespace else ()
         cmd = [sys.executable, '-m', NODE_MODULES[node], *ros_args(params, params_file),
-               *extra]
+               *extra, *ns]
         out = subprocess.DEVNULL
         if self.log_dir is not None:
             self.log_dir.mkdir(parents=True, exist_ok=True)
