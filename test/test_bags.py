@@ -118,3 +118,21 @@ def test_damaged_messages_are_counted_and_named_in_the_analysis(tmp_path):
     assert any('/trajectory_planner/state: 1 message(s) could not be decoded' in p
                for p in a.problems), a.problems
     assert a.runs == [] and any('missing' in p for p in a.problems)
+
+
+@pytest.mark.parametrize('noted', [True, False])
+def test_a_bag_of_a_suite_in_a_namespace_is_read_as_in_the_root(tmp_path, noted):
+    # the recorder notes its namespace in the bag; a bag of `ros2 bag record` is known by
+    # the namespace of its one manager state topic. Other names stay as they are.
+    with BagWriter(str(tmp_path / 'run')) as w:
+        if noted:
+            w.set_custom_data('namespace', '/bed_a')
+        String = w.typestore.types[STRING]
+        for k, topic in enumerate(('/bed_a/redundancy_manager/state',
+                                   '/bed_a/trajectory_planner/state', '/bed_b/note')):
+            w.write(topic, 10 + k, w.serialize(String(data=f'm{k}'), STRING), STRING)
+    bag = read_bag(str(tmp_path / 'run'))
+    assert bag.namespace == '/bed_a'
+    assert set(bag.types) == {'/redundancy_manager/state', '/trajectory_planner/state',
+                              '/bed_b/note'}
+    assert [m.data for _, m in bag.decoded('/trajectory_planner/state')] == ['m1']

@@ -20,6 +20,7 @@ from typing import Dict, List, Optional, Tuple
 
 import yaml
 
+from ..recording.topics import root_name
 from ..recording.writer import BagError
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
@@ -42,6 +43,9 @@ class Bag:
     metadata: Optional[dict] = None
     _schemas: Dict[str, Tuple[str, str, bytes]] = dataclasses.field(default_factory=dict)
     _decoded: Dict[str, List[Tuple[int, object]]] = dataclasses.field(default_factory=dict)
+    #: the namespace of the suite recorded (``custom_data`` of the recorder, else found from
+    #: the topics); the topics are named here as in the root namespace
+    namespace: str = '/'
 
     def count(self, topic: str) -> int:
         """Return the number of messages of ``topic`` (0 when absent)."""
@@ -177,4 +181,26 @@ def read_bag(path: str) -> Bag:
                             f'file, sorted by receipt time')
     for topic in list(types):
         messages.setdefault(topic, [])
-    return Bag(path, files, types, messages, problems, metadata, schemas_of)
+    ns = _namespace_of(metadata, types)
+    if ns != '/':                      # the suite's topics named as in the root namespace
+        types = {root_name(k, ns): v for k, v in types.items()}
+        messages = {root_name(k, ns): v for k, v in messages.items()}
+        schemas_of = {root_name(k, ns): v for k, v in schemas_of.items()}
+    return Bag(path, files, types, messages, problems, metadata, schemas_of, namespace=ns)
+
+
+def _namespace_of(metadata: Optional[dict], types: Dict[str, str]) -> str:
+    """
+    Return the namespace of the suite a bag recorded.
+
+    The recorder node writes it (``custom_data: namespace``); for a bag of ``ros2 bag
+    record``, the prefix of the one ``.../redundancy_manager/state`` topic, if any.
+    """
+    custom = (metadata or {}).get('custom_data') or {}
+    if isinstance(custom, dict) and isinstance(custom.get('namespace'), str):
+        return custom['namespace'] or '/'
+    state = '/redundancy_manager/state'
+    if state in types:
+        return '/'
+    found = [t[:-len(state)] for t in types if t.endswith(state)]
+    return found[0] if len(found) == 1 else '/'

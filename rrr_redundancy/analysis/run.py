@@ -32,7 +32,7 @@ from .bag import Bag, BagError, read_bag
 from ..actuator import DeltaActuator
 from ..config import config_file
 from ..mechanism import Mechanism
-from ..recording.topics import TOPICS
+from ..recording.topics import root_name, TOPICS
 from ..runtime.messages import (joint_state_of, parse_state, quaternion_to_yaw, to_ns,
                                 trajectory_from_vertices, trajectory_samples)
 from ..runtime.summary import analyze, pose_errors, Recording, Summary
@@ -155,7 +155,7 @@ def parameters_of(bag: Bag, until_ns: Optional[int] = None) -> Dict[str, Dict[st
     for t, ev in bag.decoded('/parameter_events'):
         if until_ns is not None and t > until_ns:
             break
-        node = ev.node.lstrip('/')
+        node = root_name(ev.node, bag.namespace).lstrip('/')
         d = out.setdefault(node, {})
         for p in list(ev.new_parameters) + list(ev.changed_parameters):
             d[p.name] = _parameter_value(p.value)

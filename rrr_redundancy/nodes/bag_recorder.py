@@ -24,7 +24,7 @@ from rclpy.serialization import serialize_message
 
 from .common import ParamNode, run
 from .params_file import NODE_NAMES
-from ..recording import BagWriter, BY_NAME, TOPICS
+from ..recording import BagWriter, BY_NAME, in_namespace, TOPICS
 
 
 def recording_qos(latched: bool) -> QoSProfile:
@@ -73,11 +73,14 @@ class BagRecorder(ParamNode):
             specs.append((name, msgtype or known.msgtype, bool(known and known.latched)))
         classes = [message_class(t) for _, t, _ in specs]     # (before the bag exists)
         self.writer = BagWriter(output)
+        self.writer.set_custom_data('namespace', self.get_namespace())
         self.counts = {}
         for (name, msgtype, latched), cls in zip(specs, classes):
-            self.writer.add_topic(name, msgtype, latched)
+            # the suite's topics in this node's namespace, under the name recorded on
+            recorded = in_namespace(name, self.get_namespace())
+            self.writer.add_topic(recorded, msgtype, latched)
             self.counts[name] = 0
-            self.create_subscription(cls, name, self._writer_of(name),
+            self.create_subscription(cls, recorded, self._writer_of(name, recorded),
                                      recording_qos(latched), raw=True)
         # node -> the client of its request in flight (None: to ask); empty when all answered
         self.pending = {n: None for n in nodes} if '/parameter_events' in self.counts else {}
@@ -86,11 +89,11 @@ class BagRecorder(ParamNode):
         self.create_timer(1.0, self.publish_diagnostics)
         self.ready = True
 
-    def _writer_of(self, topic: str):
+    def _writer_of(self, topic: str, recorded: str):
         def write(data: bytes):
-            self.writer.write(topic, self.now_ns(), data)
+            self.writer.write(recorded, self.now_ns(), data)
             self.counts[topic] += 1
-        write.__name__ = f'record {topic}'
+        write.__name__ = f'record {recorded}'
         return write
 
     def snapshot_parameters(self):
@@ -101,7 +104,7 @@ class BagRecorder(ParamNode):
         for node, step in self.pending.items():
             if step is not None:
                 continue
-            lister = self.create_client(ListParameters, f'/{node}/list_parameters')
+            lister = self.create_client(ListParameters, f'{node}/list_parameters')
             if not lister.service_is_ready():
                 self.destroy_client(lister)
                 continue
@@ -112,7 +115,7 @@ class BagRecorder(ParamNode):
     def _listed(self, node, future):
         self.destroy_client(self.pending[node])
         names = list(future.result().result.names)
-        getter = self.create_client(GetParameters, f'/{node}/get_parameters')
+        getter = self.create_client(GetParameters, f'{node}/get_parameters')
         self.pending[node] = getter
         req = GetParameters.Request(names=names)
         getter.call_async(req).add_done_callback(
@@ -120,7 +123,7 @@ class BagRecorder(ParamNode):
 
     def _got(self, node, names, future):
         self.destroy_client(self.pending.pop(node))
-        event = ParameterEvent(node=f'/{node}')
+        event = ParameterEvent(node=in_namespace(f'/{node}', self.get_namespace()))
         event.stamp = self.get_clock().now().to_msg()
         event.new_parameters = [Parameter(name=n, value=v)
                                 for n, v in zip(names, future.result().values)]

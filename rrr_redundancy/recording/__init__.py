@@ -6,8 +6,9 @@ messages with rosbags. The recorder node is :mod:`rrr_redundancy.nodes.bag_recor
 analysis of a bag, from the test bed or the mock, is :mod:`rrr_redundancy.analysis`.
 """
 
-from .topics import BY_NAME, DATA_PLANE, record_command, Topic, TOPICS
+from .topics import (BY_NAME, DATA_PLANE, GLOBAL, in_namespace, record_command, root_name,
+                     Topic, TOPICS)
 from .writer import BagError, BagWriter
 
-__all__ = ['BagError', 'BagWriter', 'BY_NAME', 'DATA_PLANE', 'record_command', 'Topic',
-           'TOPICS']
+__all__ = ['BagError', 'BagWriter', 'BY_NAME', 'DATA_PLANE', 'GLOBAL', 'in_namespace',
+           'record_command', 'root_name', 'Topic', 'TOPICS']

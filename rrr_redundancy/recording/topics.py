@@ -6,6 +6,11 @@ One list for the recorder node (:mod:`rrr_redundancy.nodes.bag_recorder`), for t
 for the analysis, which names the ones a bag lacks. Latched topics (transient local) are
 subscribed the same way, so that a recorder started after the planner still gets the
 planned trajectory.
+
+Names are given as in the root namespace (``/joint_states``); the suite's own are relative
+in the nodes, so a suite under a namespace publishes them there (:func:`in_namespace`). A
+bag keeps each topic under the name it was recorded on, and its ``custom_data`` says the
+recorder's namespace, which the analysis takes off again.
 """
 
 from __future__ import annotations
@@ -62,13 +67,38 @@ TOPICS: Tuple[Topic, ...] = (
 
 BY_NAME = {t.name: t for t in TOPICS}
 
+#: the topics that every node has in the root namespace, whatever its own
+GLOBAL = ('/rosout', '/parameter_events', '/clock')
+
+
+def in_namespace(name: str, namespace: str = '/') -> str:
+    """
+    Return the name of topic ``name`` (as in the root namespace) for a suite in ``namespace``.
+
+    ``in_namespace('/joint_states', '/bed_a')`` is ``/bed_a/joint_states``; the global
+    topics (:data:`GLOBAL`) stay where they are.
+    """
+    if name in GLOBAL or namespace in ('', '/') or not name.startswith('/'):
+        return name                  # (a private ~/name is the node's, wherever it is)
+    return namespace.rstrip('/') + name
+
+
+def root_name(name: str, namespace: str = '/') -> str:
+    """Return topic ``name`` of a suite in ``namespace`` as in the root namespace."""
+    ns = namespace.rstrip('/')
+    if ns and name.startswith(ns + '/'):
+        return name[len(ns):]
+    return name
+
+
 #: the topics that flow before any start: a recorder has matched the suite once it has a
 #: message of each (rrr-mock-run waits for that before it starts the run)
 DATA_PLANE = ('/planned_vertices', '/ee_trajectory', '/task_trajectory', '/actuator_trajectory',
               '/joint_states', '/trajectory_planner/state', '/redundancy_manager/state')
 
 
-def record_command(output: str = 'run') -> str:
+def record_command(output: str = 'run', namespace: str = '/') -> str:
     """Return the ``ros2 bag record`` command of the test bed for these topics."""
-    names = ' '.join(t.name for t in TOPICS if t.name != '/mechanism_markers')
+    names = ' '.join(in_namespace(t.name, namespace) for t in TOPICS
+                     if t.name != '/mechanism_markers')
     return f'ros2 bag record -s mcap -o {output} {names}'
