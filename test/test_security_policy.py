@@ -96,3 +96,18 @@ def test_only_the_operator_and_the_suite_call_services_and_set_parameters():
 @pytest.mark.parametrize('node', list(NODES))
 def test_every_node_has_its_enclave(node):
     assert enclave_of(node) in _allowed(policy_xml())
+
+
+def test_a_policy_for_a_namespace_has_the_suite_there():
+    # rrr-security-policy --namespace /bed_a: the suite's names under /bed_a, what every
+    # node has in the root (/rosout, /parameter_events) still there
+    from lxml import etree
+    text = policy_xml('/bed_a')
+    assert _schema().validate(etree.fromstring(text.encode()))
+    kin = _allowed(text)[enclave_of('kinematics')]
+    assert {'/bed_a/task_trajectory', '/bed_a/joint_states'} <= kin[('topics', 'subscribe')]
+    assert '/task_trajectory' not in kin[('topics', 'subscribe')]
+    assert {'/bed_a/actuator_trajectory', '/rosout', '/parameter_events'} <= \
+        kin[('topics', 'publish')]
+    with pytest.raises(ValueError, match="namespace must start with /, got 'bed_a'"):
+        policy_xml('bed_a')
