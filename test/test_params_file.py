@@ -51,3 +51,12 @@ def test_namespaces_wildcards_and_renamed_nodes_pass(tmp_path):
     with pytest.raises(ValueError, match="unknown node name 'kin2'"):
         check_params_files(['n', '--ros-args', '--params-file', str(path)])
     check_params_files(['n', '--ros-args', '--params-file', str(path), '-r', '__node:=kin2'])
+
+
+def test_a_typo_after_a_namespace_wildcard_is_refused(tmp_path):
+    # the shipped files name their nodes /**/<node>: a typo there is caught too
+    path = tmp_path / 'p.yaml'
+    path.write_text('/**/kinematic:\n  ros__parameters: {det_hard: 0.003}\n',
+                    encoding='utf-8')
+    with pytest.raises(ValueError, match=r"unknown node name '/\*\*/kinematic'"):
+        check_params_file(str(path))

@@ -96,7 +96,10 @@ def _violations(value, rules):
 
 @pytest.fixture(scope='module')
 def controllers():
-    return yaml.safe_load((CONFIG / 'ros2_control' / 'controllers.yaml').read_text())
+    """Return the sections of controllers.yaml by node name (its keys are ``/**/<node>``)."""
+    data = yaml.safe_load((CONFIG / 'ros2_control' / 'controllers.yaml').read_text())
+    assert all(k.startswith('/**/') for k in data), list(data)   # (in any namespace)
+    return {k[len('/**/'):]: v for k, v in data.items()}
 
 
 @pytest.mark.parametrize('name', list(DEFINITIONS))

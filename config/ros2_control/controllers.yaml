@@ -9,7 +9,7 @@
 #   ros2 run controller_manager ros2_control_node --ros-args \
 #     --params-file config/ros2_control/controllers.yaml \
 #     -p robot_description:="$(cat config/ros2_control/rrr_testbed.ros2_control.xml)"
-controller_manager:
+/**/controller_manager:
   ros__parameters:
     update_rate: 1000              # Hz: the JTC samples the suite's 1 ms grid at every update
     joint_state_broadcaster:
@@ -17,14 +17,14 @@ controller_manager:
     joint_trajectory_controller:
       type: joint_trajectory_controller/JointTrajectoryController
 
-joint_state_broadcaster:
+/**/joint_state_broadcaster:
   ros__parameters:
     # publishes /joint_states with these joints (the suite's joint_names read them)
     joints: [theta_1, theta_2, theta_3, delta]
     interfaces: [position, velocity]
     use_urdf_to_filter: false      # the description holds the ros2_control tag only
 
-joint_trajectory_controller:
+/**/joint_trajectory_controller:
   ros__parameters:
     joints: [theta_1, theta_2, theta_3, delta]
     command_interfaces: [position]

@@ -181,7 +181,7 @@ def read_bag(path: str) -> Bag:
                             f'file, sorted by receipt time')
     for topic in list(types):
         messages.setdefault(topic, [])
-    ns = _namespace_of(metadata, types)
+    ns = _namespace_of(metadata, types, problems)
     if ns != '/':                      # the suite's topics named as in the root namespace
         types = {root_name(k, ns): v for k, v in types.items()}
         messages = {root_name(k, ns): v for k, v in messages.items()}
@@ -189,7 +189,7 @@ def read_bag(path: str) -> Bag:
     return Bag(path, files, types, messages, problems, metadata, schemas_of, namespace=ns)
 
 
-def _namespace_of(metadata: Optional[dict], types: Dict[str, str]) -> str:
+def _namespace_of(metadata: Optional[dict], types: Dict[str, str], problems: List[str]) -> str:
     """
     Return the namespace of the suite a bag recorded.
 
@@ -203,4 +203,7 @@ def _namespace_of(metadata: Optional[dict], types: Dict[str, str]) -> str:
     if state in types:
         return '/'
     found = [t[:-len(state)] for t in types if t.endswith(state)]
+    if len(found) > 1:
+        problems.append(f'the bag holds {len(found)} suites ({", ".join(sorted(found))}): '
+                        f'none is read as the run')
     return found[0] if len(found) == 1 else '/'

@@ -80,9 +80,10 @@ def check_params_file(path: str, known: Iterable[str] = NODE_NAMES) -> None:
         if not isinstance(section, dict) or 'ros__parameters' not in section:
             raise ValueError(f'--params-file {path}: the section {name!r} has no '
                              f'ros__parameters')
-        if '*' in str(name):
+        node = str(name).strip('/').split('/')[-1]
+        if '*' in node:
             continue                          # a wildcard: for any node it matches
-        if str(name).strip('/').split('/')[-1] not in known:      # after any namespace
+        if node not in known:                 # after any namespace (``/**/kinematics``)
             raise ValueError(f'--params-file {path}: unknown node name {name!r} (the nodes '
                              f'are {", ".join(sorted(known))})')
 

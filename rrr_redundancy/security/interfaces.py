@@ -4,8 +4,8 @@ Every node's ROS interfaces: the one table the SROS2 policy is generated from.
 Names as they resolve for a suite in the root namespace (the nodes create them relative, so
 under a namespace they are there: :func:`rrr_redundancy.recording.in_namespace`), or private
 (``~/x``, that is ``<namespace>/<node>/x``); the hardware interface's controller topics are
-those of its default ``controller`` names. :data:`RCLPY` lists what every rclpy node creates by itself.
-The graph of a running suite is checked against this table
+those of its default ``controller`` names. :data:`RCLPY` lists what every rclpy node creates
+by itself. The graph of a running suite is checked against this table
 (``test/test_nodes_broadcaster.py``), so it is the code's table, not a description of it;
 :mod:`.policy` turns it into the policy (docs/security.md).
 """

@@ -62,6 +62,7 @@ def policy_xml(namespace: str = '/') -> str:
     """
     if not namespace.startswith('/'):
         raise ValueError(f'namespace must start with /, got {namespace!r}')
+    namespace = namespace.rstrip('/') or '/'
     root = ET.Element('policy', {'version': '0.2.0'})
     enclaves = ET.SubElement(root, 'enclaves')
     for node, io in NODES.items():

@@ -212,6 +212,8 @@ class ProcessGroup:
 
     def __init__(self, log_dir: Optional[str] = None, env: Optional[Dict[str, str]] = None,
                  namespace: Optional[str] = None):
+        if namespace is not None and not namespace.startswith('/'):
+            raise ValueError(f'namespace must start with /, got {namespace!r}')
         self.namespace = namespace               # every node's, when given (``/bed_a``)
         self.procs: List[subprocess.Popen] = []
         self.names: List[str] = []
