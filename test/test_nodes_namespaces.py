@@ -48,44 +48,58 @@ def beds(ros_context, tmp_path_factory):
             group.stop()
 
 
-def _run(session, what):
-    ok, msg = session.start()
-    assert ok, msg
-    session.spin_until(lambda: session.mon.planner_state == 'done', 60.0, what)
+def _done_after(session, n0):
+    """Whether the planner of ``session`` showed a run and its end after state ``n0``."""
+    states = [st for _, st in session.mon.rec.planner_states[n0:]]
+    return any(st.startswith('running') for st in states) and 'done' in states
+
+
+def _graph_is_each_suites_own(mon):
+    for name in COMMANDS:
+        if mon.count_publishers(f'/{name}') != 0:
+            return False
+        for ns in NAMESPACES:
+            pubs = mon.get_publishers_info_by_topic(f'{ns}/{name}')
+            if [p.node_namespace for p in pubs] != [ns]:
+                return False
+    return True
 
 
 def test_each_command_topic_has_its_own_suite_only(beds):
-    mon = beds['/bed_a'].mon
-    for name in COMMANDS:
-        assert mon.count_publishers(f'/{name}') == 0, name          # nothing in the root
-        for ns in NAMESPACES:
-            pubs = mon.get_publishers_info_by_topic(f'{ns}/{name}')
-            assert [p.node_namespace for p in pubs] == [ns], (ns, name, pubs)
+    # one publisher per command topic, in its namespace; none in the root (bounded wait:
+    # discovery of a process's every endpoint takes a while)
+    session = beds['/bed_a']
+    session.spin_until(lambda: _graph_is_each_suites_own(session.mon), 20.0,
+                       'each command topic published by its own suite only')
 
 
 def test_a_run_in_one_namespace_moves_nothing_in_the_other(beds):
     a, b = beds['/bed_a'], beds['/bed_b']
-    for s in (a, b):
-        s.mon.rec.clear()
-        s.mon.recording = True
-    _run(a, 'the run in /bed_a')
-    a.spin_for(0.3)
+    b.mon.rec.clear()
+    b.mon.recording = True
+    rec = a.run(timeout=60.0)                    # start to done in /bed_a, recorded
+    assert any(st.startswith('running') for _, st in rec.planner_states)
+    assert len(rec.commands.values) > 100
     assert b.mon.planner_state == 'idle' and b.mon.manager_state.startswith('idle'), \
         (b.mon.planner_state, b.mon.manager_state)
     moved = b.mon.rec.commands.values
-    assert len(a.mon.rec.commands.values) > 100
     assert len(moved) == 0 or float(np.abs(moved - moved[0]).max()) == 0.0
-    assert b.diagnostics('kinematics').get('refused', '0') == '0'
+    assert b.diagnostics('kinematics').get('refused') == '0', b.diagnostics('kinematics')
 
 
 def test_both_run_at_once(beds):
-    a, b = beds['/bed_a'], beds['/bed_b']
-    for s in (a, b):
+    n0 = {}
+    for ns, s in beds.items():
+        s.wait_idle(30.0)
+        s.mon.rec.clear()
+        s.mon.recording = True
+        n0[ns] = len(s.mon.rec.planner_states)
+    for s in beds.values():
         ok, msg = s.start()
         assert ok, msg
     for ns, s in beds.items():
-        s.spin_until(lambda s=s: s.mon.planner_state == 'done', 60.0, f'the run in {ns}')
-    for s in (a, b):
+        s.spin_until(lambda s=s, ns=ns: _done_after(s, n0[ns]), 60.0, f'the run in {ns}')
+    for s in beds.values():
         s.spin_for(0.3)
         assert not s.mon.manager_state.startswith('fault'), s.mon.manager_state
         assert s.diagnostics('kinematics').get('refused') == '0', s.diagnostics('kinematics')
