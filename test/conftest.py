@@ -77,10 +77,22 @@ def process_group(tmp_path_factory):
         group.stop()
 
 
+#: how every multi-process test's mock publishes /joint_states: as a real
+#: joint_state_broadcaster does, in its own order, with a joint the suite does not use, and
+#: with NaN velocities (a hardware that exports none); test_nodes_broadcaster adds the bed's
+#: names and 50 Hz
+BROADCASTER = {'broadcast_joints': ['passive_1', 'delta', 'theta_3', 'theta_1', 'theta_2'],
+               'velocity_interface': False}
+
+
 def mock_params(traj, **more):
-    """Return the mock driver's parameters: at the first vertex of ``traj``, and ``more``."""
+    """
+    Return the mock driver's parameters: at the first vertex of ``traj``, and ``more``.
+
+    In the broadcaster's shapes (:data:`BROADCASTER`) unless ``more`` says otherwise.
+    """
     v0 = traj.vertices[0]
-    return {'initial_pose': [float(v0[0]), float(v0[1]), 0.0], **more}
+    return {'initial_pose': [float(v0[0]), float(v0[1]), 0.0], **BROADCASTER, **more}
 
 
 def start_suite(group, duration, manager=None, mock=None, kinematics=None):

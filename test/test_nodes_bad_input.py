@@ -12,7 +12,7 @@ valid pose: nothing injected got through.
 
 import math
 
-from conftest import close_session, make_session
+from conftest import BROADCASTER, close_session, make_session
 import numpy as np
 import pytest
 
@@ -74,7 +74,7 @@ def rig(ros_context, process_group):
     from diagnostic_msgs.msg import DiagnosticArray
     start, _ = _start_pose()
     g = process_group
-    g.start('mock_driver', {'initial_pose': list(start)})
+    g.start('mock_driver', {'initial_pose': list(start), **BROADCASTER})
     g.start('kinematics', {'det_hard': DET_HARD})
     session = make_session(ros_context, g, name='bad_input_monitor', record_measured=False,
                            record_commands=True)
