@@ -83,7 +83,7 @@ def test_a_run_in_one_namespace_moves_nothing_in_the_other(beds):
     assert b.mon.planner_state == 'idle' and b.mon.manager_state.startswith('idle'), \
         (b.mon.planner_state, b.mon.manager_state)
     moved = b.mon.rec.commands.values
-    assert len(moved) == 0 or float(np.abs(moved - moved[0]).max()) == 0.0
+    assert len(moved) == 0 or float(np.abs(moved - moved[0]).max()) <= 1e-12  # (IK rounding)
     assert b.diagnostics('kinematics').get('refused') == '0', b.diagnostics('kinematics')
 
 
