@@ -159,14 +159,20 @@ def test_a_start_from_across_a_singularity_is_refused_and_holds(setup):
     assert ex.want_hold and ex.approach is None
 
 
-def _stopped_short(setup):
-    """Return a restarted manager in fault; the planner waits at vertex 1, the robot short."""
-    mech, _, traj, _ = setup
+def _waiting_at_vertex_1(traj):
+    """Return (the planner granted vertex 0 only, a time it waits at vertex 1)."""
     core = PlannerCore(traj)
     core.start(0)
     core.continue_(50 * MS)
     now = int(traj.vertex_times[1] * 1e9) + 2000 * MS
     assert core.state_at(now) == 'waiting_at_vertex 1'
+    return core, now
+
+
+def _stopped_short(setup):
+    """Return a restarted manager in fault; the planner waits at vertex 1, the robot short."""
+    mech, _, traj, _ = setup
+    core, now = _waiting_at_vertex_1(traj)
     ex = _executor(setup)
     short = np.array(traj.segments[0].pose_at(0.8 * traj.durations[0]))
     held = _q(mech, short)
@@ -219,11 +225,7 @@ def test_a_replayed_start_approaches_nothing_before_the_first_chunk(setup):
     # run: a fault, and what is forwarded stays where the robot stands. (Before, the start
     # of the history began an approach to vertex 0, which went on through the fault.)
     mech, _, traj, _ = setup
-    core = PlannerCore(traj)
-    core.start(0)
-    core.continue_(50 * MS)
-    now = int(traj.vertex_times[1] * 1e9) + 2000 * MS
-    assert core.state_at(now) == 'waiting_at_vertex 1'
+    core, now = _waiting_at_vertex_1(traj)
     ex = _executor(setup)
     at = _q(mech, traj.segments[1].pose_at(0.0))
     ex.on_commanded_end(at, now - 1000 * MS)
