@@ -104,6 +104,7 @@ def test_bad_approach_limits_are_refused_by_name():
 def _executor(setup, **kw):
     mech, act, traj, _ = setup
     ex = PlanExecutor(mech, act, 'discrete', **kw)
+    ex.on_commanded_end(None, 0)          # kinematics, just started, has sent nothing
     ex.set_trajectory(traj)
     return ex
 

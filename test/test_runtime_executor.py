@@ -31,6 +31,7 @@ class Pipeline:
                  plan_ticks=3, horizon_ns=200 * MS, **kw):
         self.core = PlannerCore(traj, ramp_time=ramp_time, horizon_ns=horizon_ns)
         self.ex = PlanExecutor(mech, act, strategy, **kw)
+        self.ex.on_commanded_end(None, 0)  # kinematics, just started, has sent nothing
         self.act = act
         self.infeasible = []               # (now, first sample) of chunks delta cannot follow
         self.plan_ticks = plan_ticks       # the worker answers a plan request this late
@@ -358,6 +359,7 @@ def _late_manager(setup):
     ex = PlanExecutor(mech, act, 'discrete')
     ex.set_trajectory(traj)
     ex.on_measured(0.0, 0.0, 0)
+    ex.on_commanded_end(None, 0)          # (delta stands as measured)
     return core, ex
 
 
@@ -399,7 +401,8 @@ def test_a_plan_from_the_start_answered_in_the_fault_is_not_followed(setup):
 def test_a_late_manager_commands_delta_where_the_controller_holds_it(setup, held_first):
     # the measured delta is quantized (40 um) and within that of the command: a manager
     # just started forwards delta where kinematics' latched end says the controller holds
-    # it, whichever comes first, and waits a moment for that end after the link
+    # it, whichever comes first; it forwards nothing, and refuses a reset, until that end
+    # comes, however late after the link (the topics are matched one by one)
     mech, act, traj = setup
     core = PlannerCore(traj)
     core.start(0)
@@ -421,6 +424,10 @@ def test_a_late_manager_commands_delta_where_the_controller_holds_it(setup, held
         assert np.all(first.delta == held[3])
     else:
         assert first is None              # waiting for where the controller holds
+        assert ex.on_chunk(core.chunk(now + 900 * MS), now + 900 * MS) is None
+        ex.on_measured(0.01236, 0.0, now + 900 * MS)
+        assert ex.reset(now + 900 * MS) == (False,
+                                            'cannot reset: no /kinematics/commanded_end yet')
         ex.on_commanded_end(held, now - 1000 * MS)
     out = ex.on_chunk(core.chunk(now + 20 * MS), now + 20 * MS)
     assert np.all(out.delta == held[3])
@@ -585,6 +592,7 @@ def test_only_samples_never_forwarded_count_as_dropped(setup):
     ex = PlanExecutor(mech, act, 'discrete', lead_ns=30 * MS)
     ex.set_trajectory(traj)
     ex.on_measured(0.0, 0.0, 0)
+    ex.on_commanded_end(None, 0)
     first = ex.on_chunk(core.chunk(0), 0)
     assert first is not None and ex.dropped_samples == 0
     late = core.chunk(50 * MS)                   # handled 60 ms after it was published

@@ -9,7 +9,8 @@ times) after the checks of :class:`rrr_redundancy.runtime.trajectory_gate.Trajec
 /actuator_setpoints (JointState, the setpoint in effect at ``monitor_rate_hz``, for people
 and tests), ~/commanded_end (JointState, transient local: the last point of what it sent,
 stamped with its time, where the controller holds once that runs out; the manager's
-approach moves start there) and /diagnostics.
+approach moves start there; before anything is sent, one without joints: the controller
+holds where it measures) and /diagnostics.
 
 A refused trajectory is not published; the trajectory in effect is replaced by a smooth stop
 along its own path (``smooth_stop``, over ``stop_ramp_time``) and the refusal is reported.
@@ -98,6 +99,8 @@ class Kinematics(ParamNode):
                                               TRAJECTORY_QOS)
         self.pub = self.create_publisher(JointState, 'actuator_setpoints', STREAM_QOS)
         self.end_pub = self.create_publisher(JointState, '~/commanded_end', COMMANDED_END_QOS)
+        # nothing sent yet: a manager waits for this topic before it forwards between runs
+        self.end_pub.publish(joint_state_bytes((), (), stamp_ns=self.now_ns()))
         self.task_sub = None              # from the first /joint_states on (on_joints)
         self.create_subscription(JointState, 'joint_states', self.on_joints, STREAM_QOS,
                                  raw=True)      # (its four positions, for the watchdog)

@@ -299,6 +299,9 @@ class RedundancyManager(ParamNode):
 
     def on_commanded_end(self, msg: JointState):
         """Take where the controller holds when its trajectory runs out (kinematics')."""
+        if not msg.name and not msg.position:          # kinematics has sent nothing yet
+            self.ex.on_commanded_end(None, to_ns(msg.header.stamp))
+            return
         vals = joint_values(msg, JOINT_NAMES)
         if vals is not None:
             self.ex.on_commanded_end([vals[n][0] for n in JOINT_NAMES], to_ns(msg.header.stamp))

@@ -66,11 +66,6 @@ __all__ = ['check_strategy', 'compute', 'Move', 'PlanExecutor', 'PlanRequest', '
 
 #: verified plans the executor keeps for repeated runs (:meth:`PlanExecutor.cached_answer`)
 PLAN_CACHE_SIZE = 16
-#: how long a manager just linked to kinematics waits for kinematics' latched commanded end
-#: (where the controller holds) before it forwards anything between runs (ns); it normally
-#: comes within milliseconds of the link, and never when nothing was sent yet
-HELD_WAIT_NS = 500_000_000
-
 #: strategies the node suite refuses, with the reason
 OFFLINE_ONLY = {
     'discrete_orientation': 'discrete_orientation changes the end-effector orientation at the '
@@ -203,7 +198,6 @@ class PlanExecutor:
         self.measured_ns: Optional[int] = None
         self.planner_state: Optional[str] = None
         self.linked = True                       # something takes /task_trajectory (set_linked)
-        self.linked_ns: Optional[int] = None     # ... since then (ns)
         self.want_hold = False                   # ask the planner to hold
         self.want_resume = False                 # ask the planner to resume (after reset)
         self.recovering = False                  # the settling is a reset's, not a vertex's
@@ -224,6 +218,7 @@ class PlanExecutor:
         self.measured_q: Optional[np.ndarray] = None   # (4,) measured theta_1..3, delta
         self.held_q: Optional[np.ndarray] = None       # (4,) the end of what kinematics sent
         self.held_ns: Optional[int] = None             # ... and its time (ns)
+        self.end_known = False          # kinematics' commanded end (or "none sent") came
         self.away: Optional[str] = None                # why nothing is forwarded between runs
         self.approach: Optional[Approach] = None       # the latest approach move
         self.approach_then: Optional[Tuple] = None     # what follows it
@@ -418,6 +413,8 @@ class PlanExecutor:
                 return False, f'cannot reset: no {name} for {age:.3f} s'
         if not self.linked:
             return False, 'cannot reset: no kinematics takes /task_trajectory yet'
+        if not self._end_known():
+            return False, 'cannot reset: no /kinematics/commanded_end yet'
         word, k = _vertex(self.planner_state or '')
         if word in ('running', 'holding'):
             return False, f'cannot reset: the planner is {self.planner_state} (hold it first)'
@@ -487,7 +484,15 @@ class PlanExecutor:
 
         The controller holds it from ``stamp_ns`` on, once its trajectory runs out: an
         approach starts there, so that its first sample continues what the controller has.
+        ``q`` None: kinematics has sent nothing yet (its first message), so the controller
+        holds where it measures. Until one or the other came, a manager that has forwarded
+        nothing forwards nothing between runs and refuses a reset: the latched topic, the
+        link to kinematics and the measurement come in any order, the topic even seconds
+        after the link.
         """
+        self.end_known = True
+        if q is None:
+            return
         q = np.asarray(q, dtype=float).reshape(-1)
         if q.shape == (4,) and np.all(np.isfinite(q)):
             self.held_q, self.held_ns = q.copy(), int(stamp_ns)
@@ -497,6 +502,10 @@ class PlanExecutor:
                 # the controller holds it, not where it is measured (within the actuator's
                 # error), so that the first samples forwarded continue what it has
                 self.delta_cmd = self.target = float(q[3])
+
+    def _end_known(self) -> bool:
+        """Whether the manager knows where the controller holds (or has forwarded)."""
+        return self.end_known or self.sent.end_ns() is not None
 
     def _standing_delta(self) -> float:
         """Return delta (m) where the controller holds it, else the measured one."""
@@ -672,8 +681,6 @@ class PlanExecutor:
         watchdogs and the settle timeout cover a kinematics that disappears.
         """
         was, self.linked = self.linked, bool(linked)
-        if self.linked and not was:
-            self.linked_ns = int(now_ns)
         if self.linked and not was and self.planner_state is not None:
             self.on_planner_state(self.planner_state, now_ns)
 
@@ -968,11 +975,9 @@ class PlanExecutor:
             # not running: nothing that would jump from where the robot stands (the first
             # bring-up away from the start, a stop short of the vertex the planner waits
             # at); the start, or the reset, approaches it. A manager just started waits
-            # a moment for where the controller holds (the latched topic and the link to
-            # kinematics come in any order): not from the measured positions, which are
-            # within the actuators' resolution of it, when the controller has something
-            if self.held_q is None and self.sent.end_ns() is None and \
-                    self.linked_ns is not None and now_ns - self.linked_ns < HELD_WAIT_NS:
+            # for where the controller holds (on_commanded_end): not the measured
+            # positions, which are within the actuators' resolution of it
+            if not self._end_known():
                 return None
             away = self._stands_away(int(t[0]), pose[0], float(delta[0]))
             if away and away != self.away:
