@@ -19,10 +19,11 @@ def suite():
 @pytest.mark.parametrize('seed', range(40))
 def test_a_restarted_manager_recovers_whatever_the_order_of_events(suite, seed):
     # as test_manager_restarted_mid_run, with the messages delayed at random within the
-    # lead and the new manager matched with kinematics late or at once: kinematics refuses
-    # no join, and the reset completes the run. 2, 8 and 5 of these 40 orders fail without
-    # each of the fixes they found (a start taken from the replayed state history, a plan
-    # answered in the fault and followed, a reset before the link); 0 of 1000 fail now
+    # lead and each input of the new manager matched late or at once: kinematics refuses
+    # no join, the robot stands still in the fault, and the reset completes the run. Each
+    # fix these orders found fails some of them without it (reliability.md): of these 40,
+    # 1 fails without the reset's wait for a planner state that agrees with the chunks,
+    # 6 without the wait for kinematics' commanded end; 0 of 1000 fail now
     out = restarted_mid_run(*suite, seed)
     assert out.refusals == [], (out.refusals[:2], out.manager_log[-12:])
     assert out.moved_in_fault <= 1e-12, out.manager_log[-12:]    # the robot stands still

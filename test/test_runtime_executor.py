@@ -439,17 +439,53 @@ def test_a_reset_waits_until_kinematics_takes_the_task_trajectories(setup):
     # reach nobody, and the chunks sent once the link comes would begin in the middle of it
     # (the CI failure of test_manager_restarted_mid_run: delta at -7.9 m/s at the join)
     core, ex = _late_manager(setup)
-    ex.on_chunk(core.chunk(300 * MS), 300 * MS)
+    ex.on_chunk(core.chunk(100 * MS), 100 * MS)
     assert ex.phase == 'fault'
-    ex.set_linked(False, 310 * MS)
-    ex.on_chunk(core.chunk(320 * MS), 320 * MS)
+    _held_in_segment_0(core, ex, 100 * MS)
+    ex.set_linked(False, 410 * MS)
+    ex.on_chunk(core.chunk(420 * MS), 420 * MS)
     asked = ex.plan_request                          # (the one from the start, filed before)
-    ok, msg = ex.reset(330 * MS)
+    ok, msg = ex.reset(430 * MS)
     assert not ok and msg == 'cannot reset: no kinematics takes /task_trajectory yet'
     assert ex.phase == 'fault' and ex.move is None and ex.plan_request is asked
-    ex.set_linked(True, 340 * MS)
-    ok, msg = ex.reset(340 * MS)
+    ex.set_linked(True, 440 * MS)
+    ok, msg = ex.reset(440 * MS)
     assert ok, msg
+
+
+def _held_in_segment_0(core, ex, now_ns):
+    """Hold the planner at ``now_ns``; give the manager its state and chunk once held."""
+    assert core.hold(True, now_ns)[0]
+    t = now_ns + 300 * MS
+    assert core.state_at(t) == 'held 0'
+    ex.on_planner_state('held 0', t)
+    ex.on_chunk(core.chunk(t), t)
+    ex.on_measured(0.0, 0.0, t)
+
+
+@pytest.mark.parametrize('history', [(), ('idle',), ('idle', 'waiting_at_vertex 0')])
+def test_a_reset_waits_for_a_planner_state_that_agrees_with_its_trajectory(setup, history):
+    # a manager just started has the planner's chunks (mid-run) before all of its latched
+    # state history, seconds later now and then: a reset from an older state (none, idle)
+    # left it idle while the planner waited mid-run (the CI failure of
+    # test_manager_restarted_mid_run: planner 'waiting_at_vertex 2', manager 'idle')
+    core, ex = _late_manager(setup)
+    ex.on_chunk(core.chunk(100 * MS), 100 * MS)
+    assert ex.phase == 'fault'
+    assert core.hold(True, 100 * MS)[0]
+    for state in history:
+        ex.on_planner_state(state, 200 * MS)
+    ex.on_chunk(core.chunk(400 * MS), 400 * MS)
+    ex.on_measured(0.0, 0.0, 400 * MS)
+    ok, msg = ex.reset(410 * MS)
+    assert not ok and msg.startswith('cannot reset: no planner state agrees with its '
+                                     'trajectory yet'), msg
+    assert ex.phase == 'fault'
+    for state in ('running 0', 'holding 0', 'held 0'):      # the rest of the history
+        ex.on_planner_state(state, 420 * MS)
+    ok, msg = ex.reset(430 * MS)
+    assert ok and 'held pose' in msg, msg
+    assert ex.phase != 'idle'
 
 
 @pytest.mark.parametrize('chunk_first', [True, False])

@@ -418,6 +418,13 @@ class PlanExecutor:
         word, k = _vertex(self.planner_state or '')
         if word in ('running', 'holding'):
             return False, f'cannot reset: the planner is {self.planner_state} (hold it first)'
+        if self.trajectory is not None and not self._state_agrees(word, k):
+            # a manager just started may have the planner's trajectory but not (all of) its
+            # latched state history yet: a reset from an older state (idle, or none) would
+            # leave it idle while the planner waits mid-run
+            return False, (f'cannot reset: no planner state agrees with its trajectory yet '
+                           f'(state {self.planner_state!r}, motion time '
+                           f'{float(self.future.tau[-1]):.3f} s)')
         old = self.fault
         # from the delta commanded now (what was forwarded), where the actuator goes: the
         # measured one can lag (an actuator that was stuck, or still moving), and a plan from
@@ -821,6 +828,27 @@ class PlanExecutor:
         n = len(self.trajectory.segments)
         self.delta_cmd = self.target = float(self.segplans[n - 1].delta_at(
             self.trajectory.durations[n - 1])[0])
+
+    def _state_agrees(self, word: str, k: Optional[int]) -> bool:
+        """
+        Whether the planner's state (``word``, vertex ``k``) is where its latest chunk ends.
+
+        The chunks are never replayed and show where the planner is; its state, latched,
+        may still be an older one of its history. (Only for the states a reset acts on.)
+        """
+        tau = float(self.future.tau[-1])
+        tv = self.trajectory.vertex_times
+        if word == 'idle':
+            return tau <= VERTEX_EPS
+        if word == 'done':
+            return tau >= float(tv[-1]) - VERTEX_EPS
+        if k is None or not 0 <= k < len(self.trajectory.segments):
+            return False
+        if word == 'waiting_at_vertex':
+            return abs(tau - float(tv[k])) <= VERTEX_EPS
+        if word == 'held':
+            return float(tv[k]) - VERTEX_EPS <= tau <= float(tv[k + 1]) + VERTEX_EPS
+        return False
 
     def _mid_run(self, chunk) -> bool:
         """Whether a chunk is in the middle of a run (neither at the start nor at the end)."""

@@ -9,7 +9,8 @@ delay, in order per topic as DDS delivers one writer's samples, while the topics
 each other. The mock follows what kinematics accepted exactly, and reads it back quantized
 at the mock driver's resolution. A run can kill the manager
 and start a new one, which gets the latched topics again (the trajectory, the planner's
-state history, kinematics' commanded end) in a random order.
+state history, kinematics' commanded end) in a random order, each input matched with its
+publisher at its own time, as discovery does.
 
 It searches the orders of events that the multi-process tests meet only now and then (the
 restarted-manager test failed in 1 of 10 fresh-clone CI runs from one of them): a seed is
@@ -43,6 +44,10 @@ from ..runtime.trajectory_gate import smooth_stop, TrajectoryGate
 MS = 1_000_000
 #: the latched topics a new manager receives again, in a random order
 LATCHED = ('trajectory', 'states', 'commanded_end')
+#: the manager's inputs by durability: what a restarted manager's subscription gets from
+#: before discovery matched it with the publisher (latched: the history; volatile: nothing)
+MANAGER_LATCHED = ('trajectory', 'planner_state', 'commanded_end')
+MANAGER_VOLATILE = ('ee_trajectory', 'joint_states')
 
 
 @dataclass
@@ -58,7 +63,8 @@ class Delays:
     stall_p: float = 0.1                   #: the chance of a stall of a message
     stall: Tuple[int, int] = (5 * MS, 20 * MS)
     plan: Tuple[int, int] = (3 * MS, 40 * MS)    #: the planning worker's answer
-    #: a new manager matched with kinematics: at once, else in ``discovery``
+    #: a restarted manager matched with kinematics, and each of its inputs with its
+    #: publisher: at once, else in ``discovery``
     discovery_p: float = 0.5
     discovery: Tuple[int, int] = (0, 800 * MS)
 
@@ -122,6 +128,7 @@ class SuiteSim:
         self._queue: list = []
         self._seq = itertools.count()
         self._last: dict = {}                  # topic -> latest delivery time
+        self._matched: dict = {}               # topic -> when the manager's reader matched
         self._states: List[str] = []           # the planner's latched state history
         self._state: Optional[str] = None
         self._next_publish = 0
@@ -129,6 +136,7 @@ class SuiteSim:
         self._hold_at: Optional[int] = None
         self.ex: Optional[PlanExecutor] = None
         self._gen = 0                          # the manager alive (0: none)
+        self._managers = 0                     # the managers started
 
     # ------------------------------------------------------------------ plumbing
 
@@ -138,6 +146,11 @@ class SuiteSim:
 
     def _send(self, topic: str, fn: Callable, *args):
         t = max(self.now + self.delays.draw(self.rng), self._last.get(topic, -1) + 1)
+        matched = self._matched.get(topic)
+        if matched is not None and t < matched:
+            if topic in MANAGER_VOLATILE:
+                return                         # a volatile sample before the match: lost
+            t = matched + self.delays.draw(self.rng)
         self._last[topic] = t
         self.at(t, fn, *args)
 
@@ -250,9 +263,19 @@ class SuiteSim:
     # ------------------------------------------------------------------ the manager
 
     def new_manager(self):
-        """Start a manager process: it gets the latched topics again, in a random order."""
+        """
+        Start a manager process: it gets the latched topics again, in a random order.
+
+        A restarted one is matched with each publisher at its own time (discovery pairs
+        the endpoints one by one): a latched topic's history comes then, and a volatile
+        topic's samples from before are lost.
+        """
         self._gen += 1
+        self._managers += 1
         gen = self._gen
+        if self._managers > 1:
+            self._matched = {topic: self.now + self.delays.match(self.rng)
+                             for topic in MANAGER_LATCHED + MANAGER_VOLATILE}
         self.ex = PlanExecutor(self.mech, self.act, self.strategy,
                                settle_timeout=self.settle_timeout, lead_ns=self.lead_ns,
                                clock=lambda: self.now)
