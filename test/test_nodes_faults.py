@@ -194,19 +194,27 @@ def test_mock_driver_killed_mid_trajectory(suite):
     # what the actuators are told: at rest within the watchdog, the hold ramp and a stop ramp
     assert _still_tl(session.mon.rec.commands, t_kill + 1_300 * MS) <= 1e-12
     held = session.mon.rec.commands.values[-1]
-    # the driver is back, with the robot standing at the held setpoint (its encoders)
+    # the driver is back, with the robot standing at the held setpoint (its encoders, with
+    # the turns of the angles: theta_1 is past pi here, the IK of the pose is not)
     mech = Mechanism.from_yaml(config_file('mechanism.yaml'))
     pose = mech.forward_kinematics(held[:3], held[3], guess=session.mon.rec.measured[-1][1:])
     group.start('mock_driver', {**_mock_params(), 'initial_pose': [float(v) for v in pose],
-                                'initial_delta': float(held[3])})
+                                'initial_delta': float(held[3]),
+                                'initial_theta': [float(v) for v in held[:3]]})
     t_back = _now(session)
 
     def at_held():
         p = session.mon.rec.positions
         return p and p[-1][0] > t_back and np.max(np.abs(np.array(p[-1][1:]) - held)) < 1e-3
-    # kinematics sends the trajectory in effect again to a controller back from silence;
-    # from then on nothing may move
-    session.spin_until(at_held, 20.0, 'the new driver at the held setpoint')
+    # (kinematics would send again what is still to come of the trajectory in effect to a
+    # controller back from silence: nothing, it has ended); from then on nothing may move
+    try:
+        session.spin_until(at_held, 20.0, 'the new driver at the held setpoint')
+    except TimeoutError as exc:
+        p = session.mon.rec.positions
+        raise AssertionError(f'{exc}\nheld {list(held)}, last measured '
+                             f'{list(p[-1][1:]) if p else None}, kinematics '
+                             f'{session.diagnostics("kinematics")}\n{group.tail(20)}') from None
     t_up = session.mon.rec.positions[-1][0]
     session.spin_for(1.5)
     assert session.mon.planner_state == held_state

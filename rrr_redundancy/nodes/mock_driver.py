@@ -70,6 +70,12 @@ class MockDriver(ParamNode):
                            read_only=True)
         delta0 = self.param('initial_delta', 0.0, 'delta (m) at start', -1.0, 1.0,
                             read_only=True)
+        turns = self.param('initial_theta', [0.0], 'theta_1..3 (rad) at start when they are '
+                           'not the IK of initial_pose in (-pi, pi] but differ from it by '
+                           'whole turns (multi-turn encoders; [0.0] = the IK)',
+                           validator=lambda v: None if list(v) == [0.0] or (
+                               len(v) == 3 and all(math.isfinite(x) for x in v)) else
+                           'needs 3 finite angles, or [0.0]', read_only=True)
         v_max = self.param('v_max', [20.0, 20.0, 20.0, 3.0], 'velocity limits (rad/s, m/s)',
                            validator=finite_list(4), read_only=True)
         a_max = self.param('a_max_delta', 20.0, 'acceleration limit of delta (m/s^2): the '
@@ -110,6 +116,12 @@ class MockDriver(ParamNode):
         theta0, ok = self.mech.inverse_kinematics(pose0, delta0)
         if not ok.all():
             raise ValueError(f'initial_pose {pose0} is unreachable at delta {delta0}')
+        if list(turns) != [0.0]:
+            off = (np.asarray(turns) - theta0) / (2 * math.pi)
+            if np.any(np.abs(off - np.round(off)) > 1e-6):
+                raise ValueError(f'parameter initial_theta = {list(turns)}: not the IK of '
+                                 f'initial_pose {list(theta0)} plus whole turns')
+            theta0 = np.asarray(turns, dtype=float)
         self.act = MockActuators([*theta0, delta0], lower, upper, v_max, a_max, res)
         self.jtc = ActiveTrajectory(self.names)
         self.shown = tuple(self.names if shown == [''] else shown)
