@@ -37,6 +37,12 @@
     a_max: [2000.0, 2000.0, 2000.0, 20.0]
     min_lead_time: 0.025
     state_timeout: 1.0             # the backstop; the hardware interface trips at 0.1 s
+    # the feedback's plausibility: |measured - commanded| per joint (rad x3, m), and a
+    # reading unchanged this long while its command moves this far is a frozen encoder.
+    # Tune from the bed's tracking: /diagnostics kinematics tracking_worst_ratio
+    tracking_tolerance: [0.05, 0.05, 0.05, 0.005]
+    frozen_time: 0.25
+    frozen_motion: [0.01, 0.01, 0.01, 0.001]
 /**/hardware_interface:
   ros__parameters:
     controller_type: joint_trajectory_controller   # or forward_command_controller

@@ -1,9 +1,9 @@
 """
-Faults of the node suite: processes killed, restarted and stopped, stuck actuator, lost commands.
+Faults of the node suite: processes, actuators, encoders and commands.
 
-Processes are killed with SIGKILL and restarted; the delta actuator sticks; trajectories are
-dropped and delayed at the mock. Every node is its own process; each test starts its own
-suite.
+Processes are killed with SIGKILL and restarted, or stopped; the delta actuator sticks; an
+encoder of the mock freezes, reads NaN or goes missing; trajectories are dropped and delayed
+at the mock. Every node is its own process; each test starts its own suite.
 
 Each test audits the actuator trajectory in effect that it recorded, sample by sample
 (nothing unsafe commanded), and checks that nothing moves while the suite is in fault, until
@@ -11,7 +11,6 @@ the explicit restart (``/redundancy_manager/reset``), after which the run comple
 """
 
 import math
-import re
 import time
 
 from conftest import close_session, make_session, mock_params, start_suite
@@ -249,20 +248,73 @@ def test_planner_killed_kinematics_stops_on_its_path(suite):
     assert _audit(session) == []
 
 
-def test_stuck_delta_times_out_and_holds(suite):
+def _kinematics_reset(session):
+    """Clear kinematics' fault of the feedback (asked again while it cannot, bounded)."""
+    deadline = time.monotonic() + 10.0
+    ok, msg = _trigger(session, '/kinematics/reset')
+    while not ok and msg.startswith('cannot reset') and time.monotonic() < deadline:
+        session.spin_for(0.2)
+        ok, msg = _trigger(session, '/kinematics/reset')
+    assert ok, msg
+
+
+def test_a_stuck_delta_is_found_by_kinematics_and_holds(suite):
+    # the delta actuator does not move at the reconfiguration of vertex 0: kinematics finds
+    # its reading standing while the command moved (beyond 1 mm, long before the 5 mm of
+    # the tracking tolerance), stops and holds; the manager faults with the reason and
+    # the planner waits at the vertex
     session, group = suite
     res = session.set_parameters('mock_driver', {'fault_stuck_joint': 'delta'})
     assert res == [(True, '')]
     _start_and_wait_for(session, 'waiting_at_vertex 0')
-    session.spin_until(lambda: 'did not settle' in _manager(session), 10.0, 'the timeout')
+    session.spin_until(lambda: 'kinematics holds: delta reads ' in _manager(session), 10.0,
+                       'the fault')
+    assert '(a frozen encoder or a stuck actuator)' in _manager(session)
     t0 = _now(session)
-    k = re.search(r'at vertex (\d+)', _manager(session)).group(1)
-    session.spin_until(lambda: (session.mon.planner_state or '').startswith(
-        f'waiting_at_vertex {k}'), 2.0, 'the planner still waiting')
     session.spin_for(1.0)
-    assert session.mon.planner_state.startswith(f'waiting_at_vertex {k}')
+    assert session.mon.planner_state.startswith('waiting_at_vertex 0')
     assert _still_tl(session.mon.rec.poses, t0) <= 1e-12      # the end-effector stays held
+    # (kinematics' stop ends 130 ms after the fault: lead_time and stop_ramp_time)
+    assert _still_tl(session.mon.rec.commands, t0 + 200 * MS) <= 1e-12
+    ok, msg = _trigger(session, '/redundancy_manager/reset')
+    assert not ok and msg.endswith('call /kinematics/reset first'), msg
+    # (at rest a stuck actuator within the tracking tolerance reads like a sound one)
     assert session.set_parameters('mock_driver', {'fault_stuck_joint': ''}) == [(True, '')]
+    _kinematics_reset(session)
+    _finish_after_reset(session, group)
+    assert _audit(session) == []
+
+
+@pytest.mark.parametrize('fault, reasons', [
+    ({'fault_frozen_encoder': 'theta_2'}, ('theta_2 reads ',)),
+    ({'fault_nan_position': 'delta'}, ("joint 'delta' position is nan",)),
+    ({'fault_missing_joint': 'theta_1'}, ("joint 'theta_1' is not in /joint_states",))])
+def test_implausible_feedback_stops_kinematics_and_holds_the_suite(suite, fault, reasons):
+    # mid-run, one encoder of the mock freezes (the actuator follows), reads NaN or goes
+    # missing: kinematics stops the robot and holds, the manager faults with the reason
+    # and holds the planner; nothing moves until both resets, after the encoder is back
+    session, group = suite
+    _start_and_wait_for(session, 'running 1')
+    assert session.set_parameters('mock_driver', fault) == [(True, '')]
+    session.spin_until(lambda: 'kinematics holds' in _manager(session), 5.0,
+                       'the manager fault')
+    t0 = _now(session)
+    assert any(r in _manager(session) for r in reasons), _manager(session)
+    stopped = ('held 1', 'waiting_at_vertex 2')
+    session.spin_until(lambda: session.mon.planner_state in stopped, 3.0, 'the planner held')
+    session.spin_until(lambda: any(r in session.diagnostics('kinematics').get(
+        '_message', '') for r in reasons), 3.0, "kinematics' reason on /diagnostics")
+    session.spin_for(1.0)
+    assert _still_tl(session.mon.rec.commands, t0 + 200 * MS) <= 1e-12
+    ok, msg = _trigger(session, '/redundancy_manager/reset')
+    # (the manager refuses the reading too: its measured delta is not fresh)
+    assert not ok and (msg.endswith('call /kinematics/reset first') or
+                       msg.startswith('cannot reset: no /joint_states')), msg
+    if 'fault_frozen_encoder' not in fault:       # (a frozen reading at rest looks sound)
+        ok, msg = _trigger(session, '/kinematics/reset')
+        assert not ok and any(r in msg for r in reasons), msg
+    assert session.set_parameters('mock_driver', {k: '' for k in fault}) == [(True, '')]
+    _kinematics_reset(session)
     _finish_after_reset(session, group)
     assert _audit(session) == []
 

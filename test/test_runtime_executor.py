@@ -639,3 +639,26 @@ def test_only_samples_never_forwarded_count_as_dropped(setup):
     ex.on_chunk(gap, 900 * MS)
     past = gap.t_ns[(gap.t_ns <= 900 * MS) & (gap.t_ns > late.t_ns[-1])]
     assert len(past) > 0 and ex.dropped_samples == len(past)
+
+
+def test_a_fault_of_kinematics_feedback_holds_until_kinematics_cleared_it(setup):
+    # kinematics stopped the robot on implausible feedback (its latched ~/fault): the
+    # manager faults, which holds the planner, and its reset is refused until kinematics'
+    # own reset has cleared the fault
+    core, ex = _late_manager(setup)
+    ex.on_planner_state('running 0', 90 * MS)
+    ex.on_chunk(core.chunk(100 * MS), 100 * MS)     # (a mid-run fault of its own first)
+    ex.on_kinematics_fault('')
+    assert 'started during a run' in ex.fault
+    ex.on_kinematics_fault('encoder of theta_2 frozen: measured 0.1 rad for 0.25 s')
+    assert ex.phase == 'fault' and ex.fault == ('kinematics holds: encoder of theta_2 '
+                                                'frozen: measured 0.1 rad for 0.25 s')
+    assert ex.want_hold
+    _held_in_segment_0(core, ex, 100 * MS)
+    ok, msg = ex.reset(410 * MS)
+    assert not ok and msg == ('cannot reset: kinematics holds (encoder of theta_2 frozen: '
+                              'measured 0.1 rad for 0.25 s); call /kinematics/reset first')
+    ex.on_kinematics_fault('')                       # kinematics' reset cleared it
+    assert ex.phase == 'fault'                       # (only the manager's reset clears it)
+    ok, msg = ex.reset(420 * MS)
+    assert ok, msg

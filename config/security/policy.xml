@@ -55,6 +55,7 @@
             <topic>/ee_trajectory</topic>
             <topic>/joint_states</topic>
             <topic>/kinematics/commanded_end</topic>
+            <topic>/kinematics/fault</topic>
             <topic>/parameter_events</topic>
             <topic>/planned_vertices</topic>
             <topic>/trajectory_planner/state</topic>
@@ -87,6 +88,7 @@
             <topic>/parameter_events</topic>
             <topic>/rosout</topic>
             <topic>~/commanded_end</topic>
+            <topic>~/fault</topic>
           </topics>
           <topics subscribe="ALLOW">
             <topic>/clock</topic>
@@ -100,6 +102,7 @@
             <service>~/get_parameters</service>
             <service>~/get_type_description</service>
             <service>~/list_parameters</service>
+            <service>~/reset</service>
             <service>~/set_parameters</service>
             <service>~/set_parameters_atomically</service>
           </services>
@@ -214,6 +217,7 @@
             <topic>/joint_states</topic>
             <topic>/joint_trajectory_controller/joint_trajectory</topic>
             <topic>/kinematics/commanded_end</topic>
+            <topic>/kinematics/fault</topic>
             <topic>/mechanism_markers</topic>
             <topic>/parameter_events</topic>
             <topic>/planned_path</topic>
@@ -266,6 +270,7 @@
             <topic>/joint_states</topic>
             <topic>/joint_trajectory_controller/joint_trajectory</topic>
             <topic>/kinematics/commanded_end</topic>
+            <topic>/kinematics/fault</topic>
             <topic>/mechanism_markers</topic>
             <topic>/parameter_events</topic>
             <topic>/planned_path</topic>
@@ -293,6 +298,7 @@
             <service>/kinematics/get_parameters</service>
             <service>/kinematics/get_type_description</service>
             <service>/kinematics/list_parameters</service>
+            <service>/kinematics/reset</service>
             <service>/kinematics/set_parameters</service>
             <service>/kinematics/set_parameters_atomically</service>
             <service>/mock_driver/describe_parameters</service>

@@ -10,13 +10,21 @@ times) after the checks of :class:`rrr_redundancy.runtime.trajectory_gate.Trajec
 and tests), ~/commanded_end (JointState, transient local: the last point of what it sent,
 stamped with its time, where the controller holds once that runs out; the manager's
 approach moves start there; before anything is sent, one without joints: the controller
-holds where it measures) and /diagnostics.
+holds where it measures), ~/fault (String, transient local: why it holds on implausible
+feedback, '' when it does not) and /diagnostics; serves ~/reset (Trigger: clear that fault).
 
 A refused trajectory is not published; the trajectory in effect is replaced by a smooth stop
 along its own path (``smooth_stop``, over ``stop_ramp_time``) and the refusal is reported.
 The same stop replaces the future when /joint_states falls silent (``state_timeout``) or when
 the trajectory in effect is about to run out without a successor while still moving
 (``starvation_margin``): the actuators never end a trajectory in motion.
+
+Every /joint_states is judged against the command in effect at its stamp
+(:class:`rrr_redundancy.runtime.feedback.FeedbackCheck`): a missing joint, a position that is
+not finite, a tracking error over ``tracking_tolerance`` or a frozen encoder latch a fault of
+the feedback: the same smooth stop, every trajectory refused, the reason on ~/fault (the
+manager then faults and holds the planner) and /diagnostics, until ~/reset clears it, which
+it does only while the measurements are fresh and track the command in effect.
 """
 
 from __future__ import annotations
@@ -25,11 +33,15 @@ import math
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from .common import COMMANDED_END_QOS, finite_list, ParamNode, run, STREAM_QOS, TRAJECTORY_QOS
+from .common import (COMMANDED_END_QOS, finite_list, LATCHED_QOS, ParamNode, run, STREAM_QOS,
+                     TRAJECTORY_QOS)
 from ..config import config_file
 from ..mechanism import Mechanism
+from ..runtime.feedback import FeedbackCheck, FeedbackLimits
 from ..runtime.joint_map import check_joint_names, JointReader
 from ..runtime.messages import (joint_state_bytes, joint_state_of, trajectory_bytes,
                                 trajectory_samples)
@@ -88,6 +100,19 @@ class Kinematics(ParamNode):
         self.state_dog = Watchdog(self.param(
             'state_timeout', 1.0, 'stop (and refuse every trajectory) when /joint_states is '
             'silent this long (s)', 1e-3, 60.0, tighten='down'))
+        self.feedback = FeedbackCheck(FeedbackLimits(
+            self.param('tracking_tolerance', list(FeedbackLimits.tracking), 'the largest '
+                       '|measured - commanded| of theta_1..3 (rad) and delta (m): beyond, a '
+                       'fault of the feedback', validator=_positive_list, tighten='down'),
+            self.param('frozen_time', FeedbackLimits.frozen_time, 'a reading unchanged this '
+                       'long (s) while its command moves is a frozen encoder', 0.01, 10.0,
+                       tighten='down'),
+            self.param('frozen_motion', list(FeedbackLimits.frozen_motion), 'how far the '
+                       'command of theta_1..3 (rad) and delta (m) may move over frozen_time '
+                       'under an unchanged reading', validator=_positive_list,
+                       tighten='down')))
+        self.feedback_fault = ''          # why it holds on implausible feedback (latched)
+        self.bad_reading = ''             # why the latest /joint_states was refused
         rate = self.param('monitor_rate_hz', 100.0, '/actuator_setpoints rate (Hz)', 1.0,
                           1000.0, read_only=True)
         self.mech = Mechanism.from_yaml(path)
@@ -101,6 +126,9 @@ class Kinematics(ParamNode):
         self.end_pub = self.create_publisher(JointState, '~/commanded_end', COMMANDED_END_QOS)
         # nothing sent yet: a manager waits for this topic before it forwards between runs
         self.end_pub.publish(joint_state_bytes((), (), stamp_ns=self.now_ns()))
+        self.fault_pub = self.create_publisher(String, '~/fault', LATCHED_QOS)
+        self.fault_pub.publish(String(data=''))
+        self.create_service(Trigger, '~/reset', self.on_reset)
         self.task_sub = None              # from the first /joint_states on (on_joints)
         self.create_subscription(JointState, 'joint_states', self.on_joints, STREAM_QOS,
                                  raw=True)      # (its four positions, for the watchdog)
@@ -140,6 +168,12 @@ class Kinematics(ParamNode):
                 self.margin_ns = int(float(p.value) * 1e9)
             elif p.name == 'state_timeout':
                 self.state_dog.timeout = float(p.value)
+            elif p.name in ('tracking_tolerance', 'frozen_time', 'frozen_motion'):
+                lim = self.feedback.limits
+                self.feedback = FeedbackCheck(FeedbackLimits(**{
+                    'tracking': lim.tracking, 'frozen_time': lim.frozen_time,
+                    'frozen_motion': lim.frozen_motion,
+                    {'tracking_tolerance': 'tracking'}.get(p.name, p.name): p.value}))
         return None
 
     def on_task(self, msg: bytes):
@@ -218,17 +252,62 @@ class Kinematics(ParamNode):
         """
         now = self.now_ns()
         try:
-            self.joints.read(joint_state_of(msg), now)
+            r = self.joints.read(joint_state_of(msg), now)
         except ValueError as exc:         # not a state of these actuators: no watchdog food
-            self.get_logger().error(f'/joint_states refused: {exc}', throttle_duration_sec=1.0)
+            self.bad_reading = f'/joint_states refused: {exc}'
+            self.feedback_failed(now, self.bad_reading)
             return
+        self.bad_reading = ''
         if self.state_dog.expired(now) and self.state_dog.last is not None:
             self.sender.forget()          # the controller may have restarted: it has nothing
         self.state_dog.feed(now)
+        if not self.feedback_fault:
+            cmd = self.sender.sent.at(r.stamp_ns)
+            why = self.feedback.check(r.stamp_ns, r.position,
+                                      None if cmd is None else cmd[1])
+            if why:
+                self.feedback_failed(now, why)
         if self.task_sub is None:
             self.task_sub = self.create_subscription(JointTrajectory, 'task_trajectory',
                                                      self.on_task, TRAJECTORY_QOS, raw=True)
             self.get_logger().info('/joint_states received: taking /task_trajectory')
+
+    def feedback_failed(self, now: int, why: str):
+        """Latch a fault of the feedback: stop, refuse everything, say why (~/fault)."""
+        if self.feedback_fault:
+            return
+        self.feedback_fault = why
+        self.fault_pub.publish(String(data=why))
+        self.get_logger().error(f'fault of the feedback: {why}; /kinematics/reset clears it')
+        self.stop(now, f'fault of the feedback: {why}')
+        self.publish_diagnostics()
+
+    def on_reset(self, request, response):
+        """Clear the fault of the feedback, if the measurements are plausible now."""
+        now = self.now_ns()
+        response.success = False
+        r = self.joints.last
+        if not self.feedback_fault:
+            response.message = 'not in a fault of the feedback'
+        elif self.bad_reading:
+            response.message = f'cannot reset: {self.bad_reading}'
+        elif r is None or self.state_dog.expired(now):
+            response.message = f'cannot reset: no /joint_states for ' \
+                               f'{self.state_dog.age(now):.3f} s'
+        else:
+            cmd = self.sender.sent.at(r.stamp_ns)
+            self.feedback.clear()
+            why = self.feedback.check(r.stamp_ns, r.position, None if cmd is None else cmd[1])
+            self.feedback.clear()
+            if why:
+                response.message = f'cannot reset: {why}'
+            else:
+                old, self.feedback_fault = self.feedback_fault, ''
+                self.fault_pub.publish(String(data=''))
+                self.get_logger().info(f'reset: fault of the feedback cleared ({old})')
+                response.success = True
+                response.message = f'fault of the feedback cleared ({old})'
+        return response
 
     def on_retry(self):
         """Send what waited for an imminent change to pass (the sender's ``retry_ns``)."""
@@ -284,7 +363,10 @@ class Kinematics(ParamNode):
             self.publish_diagnostics(reason)
 
     def holding(self, now) -> str:
-        """Return why every trajectory is refused now (a watchdog), or ''."""
+        """Return why every trajectory is refused now (a watchdog, the feedback), or ''."""
+        if self.feedback_fault:
+            return f'holding on a fault of the feedback: {self.feedback_fault} ' \
+                   f'(/kinematics/reset clears it)'
         if self.state_dog.expired(now):
             return f'no /joint_states for {self.state_dog.age(now):.3f} s (state_timeout ' \
                    f'{self.state_dog.timeout:g} s): holding'
@@ -315,7 +397,15 @@ class Kinematics(ParamNode):
             'gamma_m': float(r.gamma.reshape(-1)[0]) if r else math.nan,
             'predicted_dxy_m': float(r.dxy.reshape(-1)[0]) if r else math.nan,
             'predicted_dphi_rad': float(r.dphi.reshape(-1)[0]) if r else math.nan,
-            'det_hard': self.gate.det_hard})
+            'det_hard': self.gate.det_hard, 'feedback_fault': self.feedback_fault,
+            'tracking_worst_ratio': ' '.join(f'{x:.3f}' for x in self.feedback.worst)})
+
+
+def _positive_list(v):
+    """Validate 4 finite values > 0; return the reason, else None."""
+    if len(v) == 4 and all(math.isfinite(x) and x > 0.0 for x in v):
+        return None
+    return 'needs 4 finite numbers > 0'
 
 
 def main(args=None):

@@ -15,7 +15,8 @@ takes too), in any order and with extra joints at 0 (``broadcast_joints``), NaN 
 (``velocity_interface: false``) and NaN efforts; /ee_pose_measured (local FK of
 the measured positions from the previous pose), /mechanism_markers and /diagnostics, with
 the count of trajectories that arrived after their first point ("late") and their lead
-times. Faults by parameters: fault_drop_commands, fault_command_delay, fault_stuck_joint.
+times. Faults by parameters: fault_drop_commands, fault_command_delay, fault_stuck_joint, and
+of the encoders: fault_frozen_encoder, fault_nan_position, fault_missing_joint.
 """
 
 from __future__ import annotations
@@ -109,9 +110,16 @@ class MockDriver(ParamNode):
         self.param('fault_drop_commands', False, 'ignore every trajectory')
         self.param('fault_command_delay', 0.0, 'take trajectories over this late (s)', 0.0,
                    10.0)
+        joint = (lambda v: None if v in ('',) + JOINT_NAMES else
+                 f'must be "" or one of {list(JOINT_NAMES)}')
         self.param('fault_stuck_joint', '', 'freeze this actuator ("" = none)',
-                   validator=lambda v: None if v in ('',) + JOINT_NAMES else
-                   f'must be "" or one of {list(JOINT_NAMES)}')
+                   validator=joint)
+        self.param('fault_frozen_encoder', '', 'freeze the reading of this actuator while it '
+                   'moves ("" = none)', validator=joint)
+        self.param('fault_nan_position', '', 'publish NaN as the position of this actuator '
+                   '("" = none)', validator=joint)
+        self.param('fault_missing_joint', '', 'leave this actuator out of /joint_states '
+                   '("" = none)', validator=joint)
         self.mech = Mechanism.from_yaml(path)
         theta0, ok = self.mech.inverse_kinematics(pose0, delta0)
         if not ok.all():
@@ -137,6 +145,8 @@ class MockDriver(ParamNode):
         self.pending = collections.deque()     # (take-over time, TrajectoryArrays)
         self.drop = False
         self.delay_ns = 0
+        self.encoder = {}                      # fault -> actuator index (the feedback faults)
+        self.frozen_value = None               # the reading the frozen encoder keeps
         self.tracker = MeasuredPose(self.mech, self.act.measured(), pose0)   # FK follower
         self.stats_reset()
         self.js_pub = self.create_publisher(JointState, 'joint_states', STREAM_QOS)
@@ -150,19 +160,39 @@ class MockDriver(ParamNode):
         self.create_timer(1.0, self.publish_diagnostics)
         self.create_service(Trigger, '~/reset_statistics', self.on_reset)
         self.apply_parameters([self.get_parameter(n) for n in (
-            'fault_drop_commands', 'fault_command_delay', 'fault_stuck_joint')])
+            'fault_drop_commands', 'fault_command_delay', 'fault_stuck_joint',
+            'fault_frozen_encoder', 'fault_nan_position', 'fault_missing_joint')])
         self.ready = True
 
     def joint_state(self, q, stamp_ns: int) -> bytes:
         """Return /joint_states of positions ``q`` (4,) in the broadcaster's shape."""
+        q = self.read_encoders(q)
         i = self.shown_index
-        pos = np.where(i >= 0, np.asarray(q)[i], 0.0)
+        pos = np.where(i >= 0, q[i], 0.0)
         vel = np.where(i >= 0, self.act.vel[i], 0.0) if self.velocity else \
             np.full(len(i), math.nan)
-        if self.shown == self.names and self.velocity:
+        names = self.shown
+        if 'fault_missing_joint' in self.encoder:
+            keep = i != self.encoder['fault_missing_joint']
+            names = tuple(n for n, k in zip(names, keep) if k)
+            pos, vel, i = pos[keep], vel[keep], i[keep]
+        if names == self.names and self.velocity:
             return joint_state_bytes(self.names, pos, vel, stamp_ns)
-        return joint_state_bytes(self.shown, pos, vel, stamp_ns,
+        return joint_state_bytes(names, pos, vel, stamp_ns,
                                  efforts=np.full(len(i), math.nan))
+
+    def read_encoders(self, q) -> np.ndarray:
+        """Return the readings of positions ``q`` (4,) under the encoder faults."""
+        q = np.array(q, dtype=float)
+        j = self.encoder.get('fault_frozen_encoder')
+        if j is not None:
+            if self.frozen_value is None:
+                self.frozen_value = float(q[j])
+            q[j] = self.frozen_value
+        j = self.encoder.get('fault_nan_position')
+        if j is not None:
+            q[j] = math.nan
+        return q
 
     def stats_reset(self):
         """Reset the counters and the lead-time statistics."""
@@ -180,6 +210,14 @@ class MockDriver(ParamNode):
                 self.delay_ns = int(float(p.value) * 1e9)
             elif p.name == 'fault_stuck_joint':
                 self.act.set_stuck(p.value)
+            elif p.name in ('fault_frozen_encoder', 'fault_nan_position',
+                            'fault_missing_joint'):
+                if p.value:                # (the suite's name: its index in joint_names)
+                    self.encoder[p.name] = JOINT_NAMES.index(p.value)
+                else:
+                    self.encoder.pop(p.name, None)
+                if p.name == 'fault_frozen_encoder':
+                    self.frozen_value = None
         return None
 
     def on_reset(self, request, response):

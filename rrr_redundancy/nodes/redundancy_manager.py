@@ -3,8 +3,9 @@ redundancy_manager: runs the selected strategy's plan on the planned trajectory.
 
 Subscribes /planned_vertices (the exact trajectory), /ee_trajectory (the planner's poses and
 motion times ahead), /trajectory_planner/state, /joint_states (measured delta, and the
-thetas for the approach moves) and /kinematics/commanded_end (latched: where the controller
-holds, where an approach starts); publishes
+thetas for the approach moves), /kinematics/commanded_end (latched: where the controller
+holds, where an approach starts) and /kinematics/fault (latched: kinematics holds on
+implausible feedback, a fault here too until /kinematics/reset clears it); publishes
 /task_trajectory (JointTrajectory ``x, y, phi, delta``: every /ee_trajectory forwarded with
 the delta of each sample, and a replacement from ``lead_time`` ahead whenever delta's
 schedule changes), /redundancy_manager/state (transient_local) and /diagnostics; calls
@@ -145,6 +146,8 @@ class RedundancyManager(ParamNode):
                                  raw=True)
         self.create_subscription(JointState, 'kinematics/commanded_end',
                                  self.on_commanded_end, COMMANDED_END_QOS)
+        self.create_subscription(String, 'kinematics/fault', self.on_kinematics_fault,
+                                 LATCHED_QOS)
         self.in_flight = None
         self.last_state = None
         self.logged = 0
@@ -305,6 +308,11 @@ class RedundancyManager(ParamNode):
         vals = joint_values(msg, JOINT_NAMES)
         if vals is not None:
             self.ex.on_commanded_end([vals[n][0] for n in JOINT_NAMES], to_ns(msg.header.stamp))
+
+    def on_kinematics_fault(self, msg: String):
+        """Fault (and hold) while kinematics holds on implausible feedback."""
+        self.ex.on_kinematics_fault(msg.data)
+        self.after_event()
 
     def on_timer(self):
         """Watchdogs; retry; heartbeat."""

@@ -219,6 +219,7 @@ class PlanExecutor:
         self.held_q: Optional[np.ndarray] = None       # (4,) the end of what kinematics sent
         self.held_ns: Optional[int] = None             # ... and its time (ns)
         self.end_known = False          # kinematics' commanded end (or "none sent") came
+        self.kinematics_fault = ''      # why kinematics holds on implausible feedback
         self.away: Optional[str] = None                # why nothing is forwarded between runs
         self.approach: Optional[Approach] = None       # the latest approach move
         self.approach_then: Optional[Tuple] = None     # what follows it
@@ -385,6 +386,19 @@ class PlanExecutor:
                 self._fault(f'no {name} for {age:.3f} s (timeout {timeout:g} s)')
                 return
 
+    def on_kinematics_fault(self, reason: str):
+        """
+        Take kinematics' fault of the feedback (its latched ``~/fault``; '' when clear).
+
+        Kinematics has stopped the robot and refuses every trajectory: the manager faults,
+        which holds the planner; its reset is refused until kinematics' own reset cleared
+        the fault (the measurements track the command again).
+        """
+        self.kinematics_fault = str(reason)
+        if self.kinematics_fault and not (self.phase == 'fault' and
+                                          self.fault.startswith('kinematics holds')):
+            self._fault(f'kinematics holds: {self.kinematics_fault}')
+
     def planner_held(self, state: str):
         """Record the planner's answer to a hold request."""
         self.want_hold = False
@@ -397,10 +411,11 @@ class PlanExecutor:
         Refused unless the measured delta and the planner's trajectory are fresh, kinematics
         takes the task trajectories (:meth:`set_linked`: a manager just started may not be
         matched with it yet, and a move planned now would be under way when its first
-        samples reach it) and the planner is not moving. Planner idle or done: the manager
-        is idle (the next start plans). Waiting at vertex k: (re)plan from k with the delta
-        commanded now (the one forwarded; the settling then waits for the measured one) and
-        reconfigure there.
+        samples reach it), kinematics holds on no fault of the feedback
+        (:meth:`on_kinematics_fault`) and the planner is not moving. Planner idle or done:
+        the manager is idle (the next start plans). Waiting at vertex k: (re)plan from k
+        with the delta commanded now (the one forwarded; the settling then waits for the
+        measured one) and reconfigure there.
         Held in segment k: plan from k, move delta (pose held) to the plan's value at the
         held motion time if that move is safe, settle, then resume the planner.
         """
@@ -415,6 +430,9 @@ class PlanExecutor:
             return False, 'cannot reset: no kinematics takes /task_trajectory yet'
         if not self._end_known():
             return False, 'cannot reset: no /kinematics/commanded_end yet'
+        if self.kinematics_fault:
+            return False, (f'cannot reset: kinematics holds ({self.kinematics_fault}); '
+                           f'call /kinematics/reset first')
         word, k = _vertex(self.planner_state or '')
         if word in ('running', 'holding'):
             return False, f'cannot reset: the planner is {self.planner_state} (hold it first)'

@@ -41,14 +41,15 @@ NODES: Dict[str, Interfaces] = {
     'redundancy_manager': Interfaces(
         publishes=('/task_trajectory', '~/state', '/diagnostics'),
         subscribes=('/planned_vertices', '/ee_trajectory', '/trajectory_planner/state',
-                    '/joint_states', '/kinematics/commanded_end'),
+                    '/joint_states', '/kinematics/commanded_end', '/kinematics/fault'),
         serves=('~/reset',),
         calls=('/trajectory_planner/continue', '/trajectory_planner/pass_next_vertex',
                '/trajectory_planner/hold')),
     'kinematics': Interfaces(
         publishes=('/actuator_trajectory', '/actuator_setpoints', '~/commanded_end',
-                   '/diagnostics'),
-        subscribes=('/joint_states', '/task_trajectory')),
+                   '~/fault', '/diagnostics'),
+        subscribes=('/joint_states', '/task_trajectory'),
+        serves=('~/reset',)),
     'hardware_interface': Interfaces(       # a managed node: its lifecycle interfaces
         publishes=('/joint_trajectory_controller/joint_trajectory',
                    '/forward_position_controller/commands', '/diagnostics',
