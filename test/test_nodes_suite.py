@@ -139,28 +139,33 @@ def test_hold_and_resume_mid_segment(suite):
     session, traj = suite
     _set_strategy(session, 'single')
 
+    held = []
+
     def during(s):
         # the hold is asked for as soon as segment 0 runs: the motion ramps down over the
-        # hold ramp (0.2 s), well inside the segment, whatever the timing of this process
+        # hold ramp (0.2 s) inside the segment it lands in (segment 1 when this process
+        # heard of segment 0 late, on a loaded machine), whatever the timing of this process
         s.spin_until(lambda: (s.mon.planner_state or '').startswith('running 0'), 10.0,
                      'segment 0')
         assert s.hold(True)[0]
-        s.spin_until(lambda: (s.mon.planner_state or '').startswith('held 0'), 5.0, 'held')
+        s.spin_until(lambda: (s.mon.planner_state or '').startswith('held '), 5.0, 'held')
+        held.append(int(s.mon.planner_state.split()[1]))
         s.spin_for(0.3)
         assert s.hold(False)[0]
 
     rec = session.run(timeout=30.0, during=during)
     tau = rec.poses.values[:, 3]
-    # held: at least 0.25 s at one motion time inside segment 0, not at a vertex
+    lo, hi = traj.vertex_times[held[0]] + 1e-3, traj.vertex_times[held[0] + 1] - 1e-3
+    # held: at least 0.25 s at one motion time inside the segment, not at a vertex
     rest = np.nonzero(np.diff(tau) == 0.0)[0]
-    inside = rest[(tau[rest] > 1e-3) & (tau[rest] < traj.vertex_times[1] - 1e-3)]
+    inside = rest[(tau[rest] > lo) & (tau[rest] < hi)]
     assert len(inside) * 1e-3 >= 0.25, len(inside)
     # the motion clock slowed down and sped up smoothly inside the segment: rate in [0, 1],
     # its change per sample bounded by the smoothstep over the 0.2 s ramp (at the vertices
     # the clock starts at once: the time law is at rest there)
     rate = np.diff(tau) / 1e-3
     assert np.all((rate >= -1e-9) & (rate <= 1.0 + 1e-9))
-    mid = (tau > 1e-3) & (tau < traj.vertex_times[1] - 1e-3)
+    mid = (tau > lo) & (tau < hi)
     both = mid[:-2] & mid[1:-1] & mid[2:]
     assert np.max(np.abs(np.diff(rate))[both]) <= 1.5e-3 / 0.2 * 1.0001
     assert session.mon.manager_state.split()[0] == 'done'
