@@ -106,10 +106,14 @@ def _audit(session):
 
 def _finish_after_reset(session, group):
     # a just restarted driver or manager may not have its first measurement yet: reset is
-    # refused with that reason until it has (bounded)
+    # refused with that reason until it has (bounded); a fault of kinematics' feedback is
+    # cleared there first, and the manager may take a moment to hear of it
+    if 'kinematics holds' in _manager(session):
+        _kinematics_reset(session)
     deadline = time.monotonic() + 10.0
     ok, msg = _trigger(session, '/redundancy_manager/reset')
-    while not ok and msg.startswith('cannot reset: no ') and time.monotonic() < deadline:
+    while not ok and (msg.startswith('cannot reset: no ') or 'kinematics holds (' in msg) \
+            and time.monotonic() < deadline:
         session.spin_for(0.2)
         ok, msg = _trigger(session, '/redundancy_manager/reset')
     assert ok, msg
@@ -278,9 +282,18 @@ def test_a_stuck_delta_is_found_by_kinematics_and_holds(suite):
     assert _still_tl(session.mon.rec.commands, t0 + 200 * MS) <= 1e-12
     ok, msg = _trigger(session, '/redundancy_manager/reset')
     assert not ok and msg.endswith('call /kinematics/reset first'), msg
-    # (at rest a stuck actuator within the tracking tolerance reads like a sound one)
+    # still stuck, at rest, beyond the tracking tolerance from where kinematics' stop ended:
+    # its reset takes the robot where it is measured, and holds it there
+    ok, msg = _trigger(session, '/kinematics/reset')
+    assert ok and msg.startswith('fault of the feedback cleared'), msg
+    session.spin_until(lambda: abs(session.mon.rec.commands.values[-1][3]) <= 1e-12, 5.0,
+                       'the hold where delta is measured')
+    with open(group.logs['kinematics']) as f:
+        assert ', away from what was sent; it holds there' in f.read()
+    # freed once the controller holds there (the mock's servo would follow its bridge)
+    t_hold = int(session.mon.rec.commands.t_ns[-1])
+    session.spin_until(lambda: _now(session) > t_hold + 100 * MS, 5.0, 'the hold in effect')
     assert session.set_parameters('mock_driver', {'fault_stuck_joint': ''}) == [(True, '')]
-    _kinematics_reset(session)
     _finish_after_reset(session, group)
     assert _audit(session) == []
 
@@ -314,7 +327,6 @@ def test_implausible_feedback_stops_kinematics_and_holds_the_suite(suite, fault,
         ok, msg = _trigger(session, '/kinematics/reset')
         assert not ok and any(r in msg for r in reasons), msg
     assert session.set_parameters('mock_driver', {k: '' for k in fault}) == [(True, '')]
-    _kinematics_reset(session)
     _finish_after_reset(session, group)
     assert _audit(session) == []
 

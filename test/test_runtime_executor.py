@@ -662,3 +662,21 @@ def test_a_fault_of_kinematics_feedback_holds_until_kinematics_cleared_it(setup)
     assert ex.phase == 'fault'                       # (only the manager's reset clears it)
     ok, msg = ex.reset(420 * MS)
     assert ok, msg
+
+
+def test_a_fault_of_kinematics_feedback_faults_an_idle_manager_once(setup):
+    # idle: the manager faults (nothing to hold); a second reason while it holds on the
+    # first does not replace it; cleared, only the manager's reset leaves the fault
+    mech, act, traj = setup
+    ex = PlanExecutor(mech, act, 'discrete')
+    ex.set_trajectory(traj)
+    ex.on_measured(0.0, 0.0, 0)
+    ex.on_commanded_end(None, 0)
+    ex.on_planner_state('idle', 0)
+    ex.on_kinematics_fault("joint 'delta' position is nan")
+    assert ex.phase == 'fault' and not ex.want_hold
+    ex.on_kinematics_fault('tracking error of theta_1 0.06 rad > 0.05 rad')
+    assert ex.fault == "kinematics holds: joint 'delta' position is nan"
+    assert not ex.reset(10 * MS)[0]
+    ex.on_kinematics_fault('')
+    assert ex.phase == 'fault'

@@ -139,9 +139,19 @@ def test_a_non_finite_position_is_implausible_even_before_any_command():
     assert check.check(0, Q0, None) is None        # nothing commanded: nothing to track
 
 
-def test_readings_out_of_order_do_not_make_a_frozen_history():
+def test_an_older_reading_does_not_hide_a_frozen_encoder():
+    # readings out of order (an older stamp, another value) are judged but not taken into
+    # the history: they do not restart the count of an unchanged reading
     check = FeedbackCheck()
-    for t in range(0, 1000 * MS, 10 * MS):
-        cmd = _ramp(t, 0, 0.5)
-        assert check.check(t, _quantized(cmd), cmd) is None
-        assert check.check(t - 5 * MS, _quantized(cmd), cmd) is None   # an older one
+    found = None
+    for t in range(0, 2000 * MS, 10 * MS):
+        cmd = _ramp(t, 0, 0.1)
+        meas = _quantized(cmd)
+        if t >= 500 * MS:
+            meas[0] = _quantized(_ramp(500 * MS, 0, 0.1))[0]
+            old = _ramp(t - 15 * MS, 0, 0.1)         # (before the last one taken)
+            assert check.check(t - 15 * MS, _quantized(old), old) is None
+        if check.check(t, meas, cmd):
+            found = t
+            break
+    assert found is not None and 750 * MS <= found <= 770 * MS, found

@@ -32,12 +32,13 @@ from __future__ import annotations
 import math
 
 from diagnostic_msgs.msg import DiagnosticStatus
+import numpy as np
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from .common import (COMMANDED_END_QOS, finite_list, LATCHED_QOS, ParamNode, run, STREAM_QOS,
+from .common import (COMMANDED_END_QOS, FAULT_QOS, finite_list, ParamNode, run, STREAM_QOS,
                      TRAJECTORY_QOS)
 from ..config import config_file
 from ..mechanism import Mechanism
@@ -95,7 +96,8 @@ class Kinematics(ParamNode):
         self.joints = JointReader(self.param(
             'joint_names', list(JOINT_NAMES), "the test bed's names of theta_1, theta_2, "
             'theta_3, delta (in this order) in /joint_states: only a message with all four '
-            'and finite positions feeds the state watchdog', validator=check_joint_names,
+            'and finite positions feeds the state watchdog; once anything was sent, another '
+            'is a fault of the feedback', validator=check_joint_names,
             read_only=True))
         self.state_dog = Watchdog(self.param(
             'state_timeout', 1.0, 'stop (and refuse every trajectory) when /joint_states is '
@@ -126,7 +128,7 @@ class Kinematics(ParamNode):
         self.end_pub = self.create_publisher(JointState, '~/commanded_end', COMMANDED_END_QOS)
         # nothing sent yet: a manager waits for this topic before it forwards between runs
         self.end_pub.publish(joint_state_bytes((), (), stamp_ns=self.now_ns()))
-        self.fault_pub = self.create_publisher(String, '~/fault', LATCHED_QOS)
+        self.fault_pub = self.create_publisher(String, '~/fault', FAULT_QOS)
         self.fault_pub.publish(String(data=''))
         self.create_service(Trigger, '~/reset', self.on_reset)
         self.task_sub = None              # from the first /joint_states on (on_joints)
@@ -255,7 +257,10 @@ class Kinematics(ParamNode):
             r = self.joints.read(joint_state_of(msg), now)
         except ValueError as exc:         # not a state of these actuators: no watchdog food
             self.bad_reading = f'/joint_states refused: {exc}'
-            self.feedback_failed(now, self.bad_reading)
+            if self.sender.sent.end_ns() is not None:     # commanding: a fault
+                self.feedback_failed(now, self.bad_reading)
+            else:                         # (a broadcaster before the hardware's first read)
+                self.get_logger().error(self.bad_reading, throttle_duration_sec=1.0)
             return
         self.bad_reading = ''
         if self.state_dog.expired(now) and self.state_dog.last is not None:
@@ -283,12 +288,20 @@ class Kinematics(ParamNode):
         self.publish_diagnostics()
 
     def on_reset(self, request, response):
-        """Clear the fault of the feedback, if the measurements are plausible now."""
+        """
+        Clear the fault of the feedback, if the measurements are plausible now.
+
+        A reading that tracks the command in effect clears it. One that does not, of a
+        robot at rest after the trajectory in effect ended (what kinematics sent did not
+        all reach the actuators: dropped, or stopped by the hardware interface), clears it
+        too: kinematics then holds where the robot is measured (sent to the controller, and
+        its commanded end), so that what follows starts there.
+        """
         now = self.now_ns()
         response.success = False
         r = self.joints.last
         if not self.feedback_fault:
-            response.message = 'not in a fault of the feedback'
+            response.success, response.message = True, 'no fault of the feedback to clear'
         elif self.bad_reading:
             response.message = f'cannot reset: {self.bad_reading}'
         elif r is None or self.state_dog.expired(now):
@@ -299,6 +312,9 @@ class Kinematics(ParamNode):
             self.feedback.clear()
             why = self.feedback.check(r.stamp_ns, r.position, None if cmd is None else cmd[1])
             self.feedback.clear()
+            if why and self.at_rest(r, now):
+                self.hold_measured(r, now)
+                why = ''
             if why:
                 response.message = f'cannot reset: {why}'
             else:
@@ -308,6 +324,25 @@ class Kinematics(ParamNode):
                 response.success = True
                 response.message = f'fault of the feedback cleared ({old})'
         return response
+
+    def at_rest(self, r, now: int) -> bool:
+        """Whether reading ``r`` is of a robot at rest and the trajectory in effect ended."""
+        lim = self.feedback.limits
+        rest = np.asarray(lim.frozen_motion) / lim.frozen_time     # rad/s, m/s
+        end = self.gate.published.end_ns()
+        return bool(np.all(np.isfinite(r.velocity)) and np.all(np.abs(r.velocity) <= rest)
+                    and (end is None or end <= now))
+
+    def hold_measured(self, r, now: int):
+        """Hold where reading ``r`` says the robot is: send it, as the commanded end."""
+        t0 = grid_ceil(now + self.lead_ns, 1_000_000)
+        t = t0 + 1_000_000 * np.arange(101, dtype=np.int64)
+        self.gate.published.add(t, np.repeat(np.asarray(r.position)[None, :], len(t), axis=0))
+        self.sender.forget()
+        self.send(now, force=True)
+        at = [round(float(x), 6) for x in r.position]
+        self.get_logger().info(f'reset: the robot at rest at {at}, away from what was sent; '
+                               f'it holds there')
 
     def on_retry(self):
         """Send what waited for an imminent change to pass (the sender's ``retry_ns``)."""

@@ -44,8 +44,8 @@ from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from .common import (COMMANDED_END_QOS, finite_list, LATCHED_QOS, ParamNode, PATH_QOS, run,
-                     STREAM_QOS, TRAJECTORY_QOS)
+from .common import (COMMANDED_END_QOS, FAULT_QOS, finite_list, LATCHED_QOS, ParamNode,
+                     PATH_QOS, run, STREAM_QOS, TRAJECTORY_QOS)
 from ..actuator import DeltaActuator
 from ..config import config_file
 from ..mechanism import Mechanism
@@ -147,7 +147,7 @@ class RedundancyManager(ParamNode):
         self.create_subscription(JointState, 'kinematics/commanded_end',
                                  self.on_commanded_end, COMMANDED_END_QOS)
         self.create_subscription(String, 'kinematics/fault', self.on_kinematics_fault,
-                                 LATCHED_QOS)
+                                 FAULT_QOS)
         self.in_flight = None
         self.last_state = None
         self.logged = 0
