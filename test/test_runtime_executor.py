@@ -667,11 +667,7 @@ def test_a_fault_of_kinematics_feedback_holds_until_kinematics_cleared_it(setup)
 def test_a_fault_of_kinematics_feedback_faults_an_idle_manager_once(setup):
     # idle: the manager faults (nothing to hold); a second reason while it holds on the
     # first does not replace it; cleared, only the manager's reset leaves the fault
-    mech, act, traj = setup
-    ex = PlanExecutor(mech, act, 'discrete')
-    ex.set_trajectory(traj)
-    ex.on_measured(0.0, 0.0, 0)
-    ex.on_commanded_end(None, 0)
+    _, ex = _late_manager(setup)
     ex.on_planner_state('idle', 0)
     ex.on_kinematics_fault("joint 'delta' position is nan")
     assert ex.phase == 'fault' and not ex.want_hold

@@ -53,12 +53,12 @@ PATH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-def finite_list(n: int):
-    """Return a parameter validator: a list of ``n`` finite numbers, else the reason."""
+def finite_list(n: int, positive: bool = False):
+    """Return a parameter validator: a list of ``n`` finite numbers (> 0), else the reason."""
     def check(v):
-        if len(v) == n and all(math.isfinite(x) for x in v):
+        if len(v) == n and all(math.isfinite(x) and (x > 0.0 or not positive) for x in v):
             return None
-        return f'needs {n} finite numbers'
+        return f'needs {n} finite numbers' + (' > 0' if positive else '')
     return check
 
 

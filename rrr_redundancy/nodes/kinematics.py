@@ -29,6 +29,7 @@ it does only while the measurements are fresh and track the command in effect.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -105,13 +106,14 @@ class Kinematics(ParamNode):
         self.feedback = FeedbackCheck(FeedbackLimits(
             self.param('tracking_tolerance', list(FeedbackLimits.tracking), 'the largest '
                        '|measured - commanded| of theta_1..3 (rad) and delta (m): beyond, a '
-                       'fault of the feedback', validator=_positive_list, tighten='down'),
+                       'fault of the feedback', validator=finite_list(4, positive=True),
+                       tighten='down'),
             self.param('frozen_time', FeedbackLimits.frozen_time, 'a reading unchanged this '
                        'long (s) while its command moves is a frozen encoder', 0.01, 10.0,
                        tighten='down'),
             self.param('frozen_motion', list(FeedbackLimits.frozen_motion), 'how far the '
                        'command of theta_1..3 (rad) and delta (m) may move over frozen_time '
-                       'under an unchanged reading', validator=_positive_list,
+                       'under an unchanged reading', validator=finite_list(4, positive=True),
                        tighten='down')))
         self.feedback_fault = ''          # why it holds on implausible feedback (latched)
         self.bad_reading = ''             # why the latest /joint_states was refused
@@ -171,11 +173,9 @@ class Kinematics(ParamNode):
             elif p.name == 'state_timeout':
                 self.state_dog.timeout = float(p.value)
             elif p.name in ('tracking_tolerance', 'frozen_time', 'frozen_motion'):
-                lim = self.feedback.limits
-                self.feedback = FeedbackCheck(FeedbackLimits(**{
-                    'tracking': lim.tracking, 'frozen_time': lim.frozen_time,
-                    'frozen_motion': lim.frozen_motion,
-                    {'tracking_tolerance': 'tracking'}.get(p.name, p.name): p.value}))
+                field = 'tracking' if p.name == 'tracking_tolerance' else p.name
+                self.feedback = FeedbackCheck(dataclasses.replace(self.feedback.limits,
+                                                                  **{field: p.value}))
         return None
 
     def on_task(self, msg: bytes):
@@ -434,13 +434,6 @@ class Kinematics(ParamNode):
             'predicted_dphi_rad': float(r.dphi.reshape(-1)[0]) if r else math.nan,
             'det_hard': self.gate.det_hard, 'feedback_fault': self.feedback_fault,
             'tracking_worst_ratio': ' '.join(f'{x:.3f}' for x in self.feedback.worst)})
-
-
-def _positive_list(v):
-    """Validate 4 finite values > 0; return the reason, else None."""
-    if len(v) == 4 and all(math.isfinite(x) and x > 0.0 for x in v):
-        return None
-    return 'needs 4 finite numbers > 0'
 
 
 def main(args=None):

@@ -183,6 +183,8 @@ class MockDriver(ParamNode):
 
     def read_encoders(self, q) -> np.ndarray:
         """Return the readings of positions ``q`` (4,) under the encoder faults."""
+        if not self.encoder:
+            return np.asarray(q)
         q = np.array(q, dtype=float)
         j = self.encoder.get('fault_frozen_encoder')
         if j is not None:

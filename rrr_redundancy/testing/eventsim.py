@@ -43,10 +43,9 @@ from ..runtime.trajectory_gate import smooth_stop, TrajectoryGate
 
 MS = 1_000_000
 #: the latched topics a new manager receives again, in a random order
-LATCHED = ('trajectory', 'states', 'commanded_end')
-#: the manager's inputs by durability: what a restarted manager's subscription gets from
-#: before discovery matched it with the publisher (latched: the history; volatile: nothing)
-MANAGER_LATCHED = ('trajectory', 'planner_state', 'commanded_end')
+#: (what a restarted manager's subscription gets from before discovery matched it with the
+#: publisher: the history of these, nothing of MANAGER_VOLATILE)
+LATCHED = ('trajectory', 'planner_state', 'commanded_end')
 MANAGER_VOLATILE = ('ee_trajectory', 'joint_states')
 
 
@@ -275,7 +274,7 @@ class SuiteSim:
         gen = self._gen
         if self._managers > 1:
             self._matched = {topic: self.now + self.delays.match(self.rng)
-                             for topic in MANAGER_LATCHED + MANAGER_VOLATILE}
+                             for topic in LATCHED + MANAGER_VOLATILE}
         self.ex = PlanExecutor(self.mech, self.act, self.strategy,
                                settle_timeout=self.settle_timeout, lead_ns=self.lead_ns,
                                clock=lambda: self.now)
@@ -288,7 +287,7 @@ class SuiteSim:
         for what in order:
             if what == 'trajectory':
                 self._send('trajectory', self._manager_trajectory, gen)
-            elif what == 'states':
+            elif what == 'planner_state':
                 for state in self._states:
                     self._send('planner_state', self._manager_state, state, gen)
             else:
