@@ -46,16 +46,22 @@ def recorded(ros_context, process_group, tmp_path_factory):
     out = tmp_path_factory.mktemp('bags')
     bag, plain, plain_log = out / 'run', out / 'plain.mcap', out / 'plain_recorder.log'
     process_group.start('bag_recorder', {'output': str(bag)})
-    with open(plain_log, 'w', encoding='utf-8') as log:
-        proc = subprocess.Popen([sys.executable, str(HERE / 'plain_recorder.py'), str(plain)],
-                                stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                env=dict(process_group.env, PYTHONPATH=str(HERE.parent)),
-                                start_new_session=True)       # (the package of this tree)
+    proc = None
     try:
         traj = start_suite(process_group, DURATION)
         session = make_session(ros_context, process_group, name='recording_monitor')
         try:
             session.wait_ready(timeout=30.0)
+            # the plain recorder joins a running suite, as ros2 bag record usually does: it
+            # never sees the nodes declare their parameters (had it started first, it would
+            # have their declarations on /parameter_events, depending on which process
+            # matched first)
+            with open(plain_log, 'w', encoding='utf-8') as log:
+                proc = subprocess.Popen(
+                    [sys.executable, str(HERE / 'plain_recorder.py'), str(plain)],
+                    stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                    env=dict(process_group.env, PYTHONPATH=str(HERE.parent)),
+                    start_new_session=True)       # (the package of this tree)
             wait_recording(session, 30.0)
             _wait_for_lines(plain_log, [f'receiving {t}\n' for t in DATA_PLANE], 30.0)
             session.spin_until(lambda: session.diagnostics('redundancy_manager').get(
@@ -70,7 +76,7 @@ def recorded(ros_context, process_group, tmp_path_factory):
         os.kill(proc.pid, signal.SIGINT)
         assert proc.wait(10.0) == 0, plain_log.read_text(encoding='utf-8')
     finally:
-        if proc.poll() is None:
+        if proc is not None and proc.poll() is None:
             proc.kill()
             proc.wait(5.0)
     mech = Mechanism.from_yaml(config_file('mechanism.yaml'))
