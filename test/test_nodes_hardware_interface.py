@@ -11,6 +11,7 @@ message, or a counter in the node's diagnostics), bounded.
 """
 
 import signal
+import time
 
 from conftest import close_session, make_session
 import numpy as np
@@ -189,6 +190,40 @@ def test_deactivate_stops_what_was_sent_smoothly_and_forwards_nothing(bridge):
                 'the refusal while inactive')
     assert len(got['jtc']) == m
     assert session.lifecycle('hardware_interface', 'activate')
+
+
+def test_a_second_publisher_deactivates_until_it_left(bridge, process_group):
+    """A stray process on /actuator_trajectory: stop, deactivate, no activate while there."""
+    session, pubs, got = bridge
+    if session.diagnostics('hardware_interface').get('enabled') != 'True':
+        assert session.lifecycle('hardware_interface', 'activate')
+    _diag_after(session, 'hardware_interface', 'trajectory_publisher',
+                lambda v: v == '/test_monitor', 'the one publisher, this process')
+    stray = 'stray_kinematics'      # a trajectory planner, its output remapped there
+    process_group.start('trajectory_planner', {}, name=stray, extra=(
+        '-r', f'__node:={stray}', '-r', 'ee_trajectory:=actuator_trajectory'))
+    session.spin_until(lambda: f'/{stray}' in session.diagnostics('hardware_interface').get(
+        'fault', ''), 30.0, 'the fault naming the second publisher')
+    diag = session.diagnostics('hardware_interface')
+    assert diag['fault'].startswith(f'a second publisher on /actuator_trajectory: /{stray} ')
+    assert diag['enabled'] == 'False'
+    n = len(got['jtc'])
+    _send(session, pubs, _now(session) + 30 * MS, q0=_held(got))
+    _diag_after(session, 'hardware_interface', 'refused', lambda v: int(v or 0) > int(
+        diag['refused']), 'the refusal while the stray is there')
+    assert len(got['jtc']) == n
+    assert not session.lifecycle('hardware_interface', 'activate')
+    process_group.kill(stray, signal.SIGINT)          # it leaves the graph as it exits
+    deadline = time.monotonic() + 10.0
+    while not session.lifecycle('hardware_interface', 'activate'):
+        assert time.monotonic() < deadline, 'activate refused after the stray left'
+        session.spin_for(0.2)
+
+
+def _held(got):
+    """Return where the last trajectory forwarded left the joints (suite order), or Q0."""
+    order = [SOURCES.index(s) for s in SUITE]
+    return got['jtc'][-1].positions[-1][order] if got['jtc'] else Q0
 
 
 def test_configure_refuses_a_joint_map_without_each_actuator(ros_context, process_group,

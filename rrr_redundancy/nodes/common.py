@@ -26,6 +26,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from .params_file import check_params_files
 from ..runtime.messages import status
+from ..runtime.publishers import Endpoint, fully_qualified
 
 PACKAGE = 'rrr_redundancy'
 
@@ -229,6 +230,11 @@ class ParamNode(Node):
     def now_ns(self) -> int:
         """Return the node clock's time in ns."""
         return self.get_clock().now().nanoseconds
+
+    def publishers_of(self, topic: str) -> List[Endpoint]:
+        """Return the publishers of resolved ``topic`` on the ROS graph, one per endpoint."""
+        return [Endpoint(fully_qualified(i.node_namespace, i.node_name), i.topic_type)
+                for i in self.get_publishers_info_by_topic(topic)]
 
 
 class ManagedParamNode(LifecycleNodeMixin, ParamNode):

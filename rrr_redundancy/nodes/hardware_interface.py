@@ -29,7 +29,10 @@ Its lifecycle (``ros2 lifecycle set /hardware_interface <transition>``):
 Only while active does anything reach the controller. The gate checks limits, the start,
 the joins and the age of a trajectory (``max_command_age``); its state watchdog stops what
 was sent and deactivates the node (activate again to go on); a trajectory that runs out in
-motion is stopped smoothly. Reports on /diagnostics.
+motion is stopped smoothly. Exactly one node may publish /actuator_trajectory
+(:class:`rrr_redundancy.runtime.publishers.SinglePublisher`, read from the ROS graph every
+0.2 s while active): a second one is a fault that stops and deactivates the same way, and
+activate is refused while it is there. Reports on /diagnostics.
 """
 
 from __future__ import annotations
@@ -50,9 +53,13 @@ from ..runtime.hardware_gate import HardwareGate
 from ..runtime.joint_map import check_joint_names, JointReader
 from ..runtime.jtc import TrajectoryArrays
 from ..runtime.messages import as_arrays, joint_state_of, trajectory_bytes
+from ..runtime.publishers import SinglePublisher
 from ..runtime.trajectory_gate import JOINT_NAMES
 
 CONTROLLER_TYPES = ('joint_trajectory_controller', 'forward_command_controller')
+#: while active, the publishers of /actuator_trajectory are read from the graph every this
+#: many watchdog ticks (10 ms each)
+PUBLISHERS_PERIOD_TICKS = 20
 
 
 class HardwareInterface(ManagedParamNode):
@@ -141,8 +148,11 @@ class HardwareInterface(ManagedParamNode):
                                              f'{self.controller}/commands', 10)
             made.append(self.create_timer(1.0 / self.rate, self.on_command_tick))
         made.append(self.pub)
-        made.append(self.create_subscription(JointTrajectory, 'actuator_trajectory',
-                                             self.on_trajectory, TRAJECTORY_QOS, raw=True))
+        sub = self.create_subscription(JointTrajectory, 'actuator_trajectory',
+                                       self.on_trajectory, TRAJECTORY_QOS, raw=True)
+        made.append(sub)
+        self.traj_publishers = SinglePublisher(sub.topic_name)
+        self.ticks = 0
         made.append(self.create_subscription(JointState, 'joint_states', self.on_state,
                                              STREAM_QOS, raw=True))
         made.append(self.create_timer(0.01, self.on_watchdog))
@@ -158,7 +168,8 @@ class HardwareInterface(ManagedParamNode):
             self.get_logger().error(f'activate refused: nothing subscribes to '
                                     f'{self.pub.topic_name} (is the controller active?)')
             return TransitionCallbackReturn.FAILURE
-        ok, text = self.gate.enable(True, now)
+        why = self.publishers_fault()
+        ok, text = (False, f'refused: {why}') if why else self.gate.enable(True, now)
         if not ok:
             self.get_logger().error(f'activate {text}')
             return TransitionCallbackReturn.FAILURE
@@ -223,6 +234,11 @@ class HardwareInterface(ManagedParamNode):
                 self.destroy_publisher(entity)
         self.made, self.pub, self.gate = [], None, None
 
+    def publishers_fault(self) -> str:
+        """Return why the publishers of /actuator_trajectory are a fault now, or ''."""
+        return self.traj_publishers.check(self.publishers_of(self.traj_publishers.topic),
+                                          time.monotonic_ns())
+
     def on_state(self, msg: bytes):
         """Take the measured positions (by hardware joint name) from the JointState's bytes."""
         now = self.now_ns()
@@ -274,6 +290,11 @@ class HardwareInterface(ManagedParamNode):
         """Trip the state watchdog; stop a trajectory that runs out in motion."""
         now = self.now_ns()
         fault = self.gate.check_watchdogs(now)
+        self.ticks += 1
+        if not fault and self.gate.enabled and self.ticks % PUBLISHERS_PERIOD_TICKS == 0:
+            fault = self.publishers_fault()
+            if fault:
+                self.gate.fail(fault)
         if fault:
             self.get_logger().error(f'{fault}: deactivating')
             self.stop(self.gate.stop_now(now), fault)
@@ -301,6 +322,8 @@ class HardwareInterface(ManagedParamNode):
             'enabled': g.enabled, 'fault': g.fault or '', 'controller_type': self.kind,
             'forwarded': g.forwarded, 'refused': g.refused, 'last_refusal': g.last_refusal,
             'stops': g.stops, 'state_age_s': g.state_wd.age(now),
+            'trajectory_publisher': self.traj_publishers.owner or '',
+            'trajectory_publisher_duplicates': self.traj_publishers.duplicates,
             'trajectory_left_s': (end - now) * 1e-9 if end is not None else math.nan,
             'in_effect': bool(end is not None and end > now and
                               np.isfinite(g.effect.values).all())})

@@ -11,7 +11,8 @@ and tests), ~/commanded_end (JointState, transient local: the last point of what
 stamped with its time, where the controller holds once that runs out; the manager's
 approach moves start there; before anything is sent, one without joints: the controller
 holds where it measures), ~/fault (String, transient local: why it holds on implausible
-feedback, '' when it does not) and /diagnostics; serves ~/reset (Trigger: clear that fault).
+feedback or a second publisher, '' when it does not) and /diagnostics; serves ~/reset
+(Trigger: clear that fault).
 
 A refused trajectory is not published; the trajectory in effect is replaced by a smooth stop
 along its own path (``smooth_stop``, over ``stop_ramp_time``) and the refusal is reported.
@@ -25,12 +26,18 @@ not finite, a tracking error over ``tracking_tolerance`` or a frozen encoder lat
 the feedback: the same smooth stop, every trajectory refused, the reason on ~/fault (the
 manager then faults and holds the planner) and /diagnostics, until ~/reset clears it, which
 it does only while the measurements are fresh and track the command in effect.
+
+Exactly one node may publish /task_trajectory
+(:class:`rrr_redundancy.runtime.publishers.SinglePublisher`, read from the ROS graph every
+``PUBLISHERS_PERIOD_TICKS`` safety periods): a second one latches a fault the same way,
+named on ~/fault, and ~/reset clears it once one node is left.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
 import numpy as np
@@ -48,6 +55,7 @@ from ..runtime.joint_map import check_joint_names, JointReader
 from ..runtime.messages import (joint_state_bytes, joint_state_of, trajectory_bytes,
                                 trajectory_samples)
 from ..runtime.planner import grid_ceil
+from ..runtime.publishers import SinglePublisher
 from ..runtime.sending import Sender
 from ..runtime.trajectory_gate import JOINT_NAMES, smooth_stop, TrajectoryGate
 from ..runtime.watchdog import Watchdog
@@ -57,6 +65,9 @@ TASK_NAMES = ('x', 'y', 'phi', 'delta')
 #: within the default starvation_margin less the stop's lead_time (80 - 30 ms), so that a
 #: stop always starts before the trajectory in effect runs out
 SAFETY_PERIOD_NS = 25_000_000
+#: the publishers of /task_trajectory are read from the graph every this many safety
+#: periods (0.2 s; a graph query costs about 0.1 ms)
+PUBLISHERS_PERIOD_TICKS = 8
 
 
 class Kinematics(ParamNode):
@@ -116,6 +127,9 @@ class Kinematics(ParamNode):
                        'under an unchanged reading', validator=finite_list(4, positive=True),
                        tighten='down')))
         self.feedback_fault = ''          # why it holds on implausible feedback (latched)
+        self.publisher_fault = ''         # why it holds on a second publisher (latched)
+        self.task_publishers = None       # SinglePublisher, with the task subscription
+        self.ticks = 0
         self.bad_reading = ''             # why the latest /joint_states was refused
         rate = self.param('monitor_rate_hz', 100.0, '/actuator_setpoints rate (Hz)', 1.0,
                           1000.0, read_only=True)
@@ -275,6 +289,7 @@ class Kinematics(ParamNode):
         if self.task_sub is None:
             self.task_sub = self.create_subscription(JointTrajectory, 'task_trajectory',
                                                      self.on_task, TRAJECTORY_QOS, raw=True)
+            self.task_publishers = SinglePublisher(self.task_sub.topic_name)
             self.get_logger().info('/joint_states received: taking /task_trajectory')
 
     def feedback_failed(self, now: int, why: str):
@@ -282,9 +297,24 @@ class Kinematics(ParamNode):
         if self.feedback_fault:
             return
         self.feedback_fault = why
-        self.fault_pub.publish(String(data=why))
-        self.get_logger().error(f'fault of the feedback: {why}; /kinematics/reset clears it')
-        self.stop(now, f'fault of the feedback: {why}')
+        self.latched(now, f'fault of the feedback: {why}')
+
+    def check_publishers(self, now: int) -> str:
+        """Latch a fault on a second publisher of /task_trajectory; return the graph's word."""
+        if self.task_publishers is None:
+            return ''
+        why = self.task_publishers.check(self.publishers_of(self.task_publishers.topic),
+                                         time.monotonic_ns())
+        if why and not self.publisher_fault:
+            self.publisher_fault = why
+            self.latched(now, why)
+        return why
+
+    def latched(self, now: int, why: str):
+        """Publish a fault just latched on ~/fault, stop, report."""
+        self.fault_pub.publish(String(data=self.publisher_fault or self.feedback_fault))
+        self.get_logger().error(f'{why}; /kinematics/reset clears it')
+        self.stop(now, why)
         self.publish_diagnostics()
 
     def on_reset(self, request, response):
@@ -300,6 +330,19 @@ class Kinematics(ParamNode):
         now = self.now_ns()
         response.success = False
         r = self.joints.last
+        if self.publisher_fault:
+            why = self.check_publishers(now)
+            if why:
+                response.message = f'cannot reset: {why}'
+                return response
+            old, self.publisher_fault = self.publisher_fault, ''
+            self.fault_pub.publish(String(data=self.feedback_fault))
+            self.get_logger().info(f'reset: one publisher left ({old})')
+            if not self.feedback_fault:
+                response.success = True
+                response.message = f'one publisher on {self.task_publishers.topic} left ' \
+                                   f'({self.task_publishers.owner})'
+                return response
         if not self.feedback_fault:
             response.success, response.message = True, 'no fault of the feedback to clear'
         elif self.bad_reading:
@@ -358,6 +401,9 @@ class Kinematics(ParamNode):
         process about 2 % of a core here (benchmarks/bench_rclpy.py).
         """
         now = self.now_ns()
+        self.ticks += 1
+        if self.ticks % PUBLISHERS_PERIOD_TICKS == 0:
+            self.check_publishers(now)
         why = self.holding(now)
         if why:
             self.stop(now, why)
@@ -398,7 +444,9 @@ class Kinematics(ParamNode):
             self.publish_diagnostics(reason)
 
     def holding(self, now) -> str:
-        """Return why every trajectory is refused now (a watchdog, the feedback), or ''."""
+        """Return why every trajectory is refused now (a watchdog, a latched fault), or ''."""
+        if self.publisher_fault:
+            return f'holding on {self.publisher_fault} (/kinematics/reset clears it)'
         if self.feedback_fault:
             return f'holding on a fault of the feedback: {self.feedback_fault} ' \
                    f'(/kinematics/reset clears it)'
@@ -433,6 +481,10 @@ class Kinematics(ParamNode):
             'predicted_dxy_m': float(r.dxy.reshape(-1)[0]) if r else math.nan,
             'predicted_dphi_rad': float(r.dphi.reshape(-1)[0]) if r else math.nan,
             'det_hard': self.gate.det_hard, 'feedback_fault': self.feedback_fault,
+            'publisher_fault': self.publisher_fault,
+            'task_publisher': self.task_publishers.owner if self.task_publishers else '',
+            'task_publisher_duplicates': (self.task_publishers.duplicates
+                                          if self.task_publishers else 0),
             'tracking_worst_ratio': ' '.join(f'{x:.3f}' for x in self.feedback.worst)})
 
 

@@ -16,7 +16,8 @@ kinematics' own gate, whether one may go to the controller:
   positions; each later one must continue the trajectory in effect (its first point within
   ``v_max * join_slack`` of where the one in effect is at that time);
 * the state watchdog trips (fault, disabled, latched until enabled again) when no joint
-  state came for ``state_timeout``;
+  state came for ``state_timeout``; :meth:`HardwareGate.fail` latches a fault the node
+  found (a second publisher of its input) the same way;
 * a trajectory in effect that ends within ``starvation_margin`` while still moving, with no
   successor, is replaced by a smooth stop along its own path (:func:`.smooth_stop`).
 
@@ -153,6 +154,10 @@ class HardwareGate:
         self.fault = f'state watchdog: no joint state for {self.state_wd.age(now_ns):.3f} s'
         self.enabled = False
         return self.fault
+
+    def fail(self, reason: str):
+        """Latch a fault found outside the gate (a second publisher): disabled, like a trip."""
+        self.fault, self.enabled = reason, False
 
     def starving(self, now_ns: int):
         """
