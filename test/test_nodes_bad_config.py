@@ -129,7 +129,12 @@ def test_nothing_unsafe_was_commanded(suite):
     rec = session.mon.rec                         # the last run, rebuilt as in effect
     cmds = [(int(t), *q) for t, q in zip(rec.commands.t_ns, rec.commands.values)]
     assert len(cmds) > 500
-    poses = {int(t): tuple(v[:3]) for t, v in zip(rec.task.t_ns, rec.task.values)}
+    # every pose sent for a stamp: a change that reached kinematics within its lead leaves
+    # the samples before the lead on the trajectory it replaced (as the controller has them)
+    poses = {}
+    for tt, vv in rec.task_chunks:
+        for t, v in zip(tt.tolist(), vv[:, :3].tolist()):
+            poses.setdefault(int(t), []).append(tuple(v))
     bad = audit_commands(cmds, Mechanism.from_yaml(config_file('mechanism.yaml')), 2e-3,
                          [(-2 * math.pi, 2 * math.pi)] * 3, [20.0, 20.0, 20.0, 3.0], 5e-3,
                          0.1, poses=poses)

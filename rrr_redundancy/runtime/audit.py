@@ -17,6 +17,19 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 
+def _closest(mechanism, poses, q):
+    """Return the pose of ``poses`` whose inverse kinematics is nearest ``q`` (4,)."""
+    best, err = poses[-1], math.inf
+    for p in poses:
+        ev = mechanism.evaluate(np.asarray(p, dtype=float), float(q[3]))
+        if ev.reachable:
+            e = float(np.max(np.abs(np.remainder(np.asarray(ev.theta, dtype=float) - q[:3] +
+                                                 math.pi, 2 * math.pi) - math.pi)))
+            if e < err:
+                best, err = p, e
+    return best
+
+
 def audit_commands(commands: Sequence[Tuple[int, float, float, float, float]], mechanism,
                    det_hard: float, theta_limits, v_max: Sequence[float], slack: float,
                    max_dt: float = math.inf,
@@ -27,7 +40,10 @@ def audit_commands(commands: Sequence[Tuple[int, float, float, float, float]], m
 
     ``commands``: (stamp ns, theta_1, theta_2, theta_3 [rad], delta [m]) in arrival order;
     ``theta_limits``: (3, 2) rad; ``v_max``: (4,) rad/s and m/s; ``poses``: pose setpoints
-    (x m, y m, phi rad) by stamp.
+    (x m, y m, phi rad) by stamp, or a list of them: every pose sent for that stamp (a
+    change that reached kinematics less than its lead before it leaves the samples before
+    the lead on the trajectory it replaced, as the controller has them); the command must
+    be the inverse kinematics of one of them.
     """
     out: List[str] = []
     lim = np.asarray(theta_limits, dtype=float)
@@ -57,6 +73,8 @@ def audit_commands(commands: Sequence[Tuple[int, float, float, float, float]], m
                 out.append(f'{where}: actuator {i + 1} steps {step[i]:.6g} in {dt * 1e3:.3f} '
                            f'ms (allowed {allowed[i]:.6g})')
         pose = None if poses is None else poses.get(stamp)
+        if isinstance(pose, list):
+            pose = _closest(mechanism, pose, q) if pose else None
         if pose is None and pose_prev is not None:
             fk = mechanism.forward_kinematics(q[:3], float(q[3]), guess=pose_prev)
             pose = tuple(float(v) for v in fk) if np.all(np.isfinite(fk)) else None

@@ -46,6 +46,10 @@ class Recording:
     planner_states: List[Tuple[int, str]] = dataclasses.field(default_factory=list)
     #: (receipt ns, first sample ns) of every trajectory received, per topic
     arrivals: Dict[str, List[Tuple[int, int]]] = dataclasses.field(default_factory=dict)
+    #: every /task_trajectory received, (times (N,) ns, x y phi delta (N, 4)), when the
+    #: commands are recorded: a change that reached kinematics too late to be sent whole
+    #: leaves the samples before it on the chunk it replaced (see runtime.audit)
+    task_chunks: List[Tuple[np.ndarray, np.ndarray]] = dataclasses.field(default_factory=list)
 
     def clear(self):
         """Drop everything recorded so far."""

@@ -88,6 +88,8 @@ class Monitor(Node):
             return
         timeline.add(t, v)
         self.rec.arrivals.setdefault(topic, []).append((now, int(t[0])))
+        if topic == 'task' and self.record_commands:
+            self.rec.task_chunks.append((t, v))
 
     def on_ee(self, msg):
         """Record the planner's poses."""
