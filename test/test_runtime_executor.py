@@ -172,6 +172,50 @@ def test_a_vertex_is_granted_only_after_delta_settled(setup):
         assert t[-1] >= settled + 150 * MS, k
 
 
+def _to_vertex_1(p, silence: bool) -> str:
+    """Run ``p`` to its arrival at vertex 1; ``silence``: /joint_states stops on the way."""
+    def silent(pl):
+        if silence and pl.ex.phase == 'moving' and pl.ex.segment == 0 and \
+                'on_measured' not in vars(pl.ex):
+            # /joint_states falls silent and the watchdog's timer runs late (a loaded
+            # machine): only what the chunks bring is acted on
+            pl.ex.on_measured = lambda *args, **kwargs: None
+            pl.ex.check_watchdogs = lambda now_ns: None
+    p.command(p.core.start(p.now))
+    for _ in range(500):
+        p.step(during=silent)
+        if p.ex.vertex == 1 or p.ex.phase in ('fault', 'done'):
+            return p.ex.phase
+    raise AssertionError(f'still {p.ex.phase} at vertex {p.ex.vertex}')
+
+
+def test_no_reconfiguration_starts_from_a_stale_measurement(setup):
+    # the move of delta at vertex 1 is found in a chunk 0.2 s ahead; with the last reading
+    # older than state_timeout by then (and the watchdog late), delta waits at rest for a
+    # fresh reading, and moves once one comes
+    mech, act, traj = setup
+    fresh = Pipeline(mech, act, traj, 'discrete', state_timeout=0.1)
+    assert _to_vertex_1(fresh, silence=False) == 'reconfiguring'
+    p = Pipeline(mech, act, traj, 'discrete', state_timeout=0.1)
+    assert _to_vertex_1(p, silence=True) == 'planning'
+    assert p.ex.move is None and p.ex.fresh_wait == ('vertex', 1)
+    assert 'delta waits for a fresh one' in p.ex.log[-1], p.ex.log[-1]
+    del p.ex.on_measured, p.ex.check_watchdogs          # /joint_states back
+    p.step()
+    assert p.ex.phase == 'reconfiguring' and p.ex.vertex == 1 and p.ex.fresh_wait is None
+    assert p.step(2000) and p.ex.phase == 'done' and p.infeasible == []
+
+
+def test_a_move_waiting_for_a_fresh_reading_faults_when_none_comes(setup):
+    mech, act, traj = setup
+    p = Pipeline(mech, act, traj, 'discrete', state_timeout=0.1)
+    assert _to_vertex_1(p, silence=True) == 'planning'
+    del p.ex.check_watchdogs                              # the watchdog runs (late)
+    p.step()
+    assert p.ex.phase == 'fault' and p.ex.fault.startswith('no /joint_states for ')
+    assert p.ex.fresh_wait is None and p.ex.move is None
+
+
 def test_strategy_change_takes_effect_at_the_next_vertex(setup):
     mech, act, traj = setup
     p = Pipeline(mech, act, traj, 'discrete')

@@ -214,6 +214,7 @@ class PlanExecutor:
         self.plan_cache: 'collections.OrderedDict[tuple, PlanResult]' = \
             collections.OrderedDict()
         self._then: Optional[Tuple] = None       # what the answer is for
+        self.fresh_wait: Optional[Tuple] = None  # a move waiting for a fresh reading
         self.approach_limits = approach or ApproachLimits()
         self.measured_q: Optional[np.ndarray] = None   # (4,) measured theta_1..3, delta
         self.held_q: Optional[np.ndarray] = None       # (4,) the end of what kinematics sent
@@ -362,6 +363,7 @@ class PlanExecutor:
         self.want_grant = None
         self.want_resume = self.recovering = False
         self._then = None                        # an answer still to come is only kept
+        self.fresh_wait = None
         self.approach_then = None                # (an approach under way goes on to its end)
         word = (self.planner_state or '').split(' ')[0]
         self.want_hold = word in ('running', 'holding', 'waiting_at_vertex')
@@ -637,6 +639,8 @@ class PlanExecutor:
             self._fault(f'reset refused: moving delta {self.delta_cmd:.5f} -> {target:.5f} m '
                         f'at the held pose crosses |det A| < {self.options.det_hard}')
             return
+        if self._wait_fresh(('held', k, tau), now_ns):
+            return
         self.recovering = True
         self._start_move(target, tau, now_ns, now_ns)
         self.log.append(f'reset: delta {self.delta_cmd:.5f} -> {target:.5f} m at the held '
@@ -733,6 +737,8 @@ class PlanExecutor:
         self.target = sp.delta_start
         tau = float(self.trajectory.vertex_times[k])
         if sp.reconfiguration is not None and abs(sp.delta_start - self.delta_cmd) > 0.0:
+            if self._wait_fresh(('vertex', k), now_ns):
+                return
             self._start_move(sp.delta_start, tau, arrival_ns, now_ns)
             self.log.append(f'vertex {k}: reconfiguring delta {self.delta_cmd:.5f} -> '
                             f'{sp.delta_start:.5f} m in {self.move.profile.duration:.3f} s')
@@ -742,6 +748,40 @@ class PlanExecutor:
         else:
             self.move = None
             self._settling(arrival_ns)
+
+    def _wait_fresh(self, then: Tuple, now_ns: int) -> bool:
+        """
+        Whether a move of delta must wait for a fresh reading first (then ``then`` follows).
+
+        The watchdog (:meth:`check_watchdogs`) runs on a timer, which a loaded machine
+        delays: a move found in a chunk or a plan answered meanwhile must not start from a
+        reading older than ``state_timeout``. It waits at rest (phase ``planning``) for the
+        next reading (:meth:`on_measured`), which comes at once if only this process
+        stalled with readings queued; if none comes, the watchdog faults.
+        """
+        age = math.inf if self.measured_ns is None else (now_ns - self.measured_ns) * 1e-9
+        if age <= self.state_timeout:
+            return False
+        self.phase, self.move, self.fresh_wait = 'planning', None, then
+        where = f'vertex {then[1]}' if then[0] == 'vertex' else \
+            f'the held pose of segment {then[1]}'
+        self.log.append(f'{where}: the last /joint_states is {age:.3f} s old (timeout '
+                        f'{self.state_timeout:g} s); delta waits for a fresh one')
+        return True
+
+    def _fresh_reading(self, now_ns: int):
+        """Go on with the move that waited for a fresh reading (:meth:`_wait_fresh`)."""
+        then, self.fresh_wait = self.fresh_wait, None
+        if self.phase != 'planning' or self.vertex != then[1] or self.plan_request is not None:
+            return                             # overtaken (a fault, a hold, a new plan)
+        if then[0] == 'held':
+            self._reset_held(then[1], then[2], now_ns)
+        elif self.arrival_ns is None:         # held while it waited: as a late plan answer
+            self.phase, self.segment = 'moving', then[1] - 1
+            self.log.append(f'vertex {then[1]}: the planner no longer arrives (held), '
+                            f'reconfiguration postponed')
+        else:
+            self._reconfigure_at(then[1], self.arrival_ns, now_ns)
 
     def _start_move(self, end: float, tau: float, arrival_ns: int, now_ns: int):
         """
@@ -1091,6 +1131,8 @@ class PlanExecutor:
                 self.on_planner_state(self.planner_state, now_ns)
         self.measured = (delta, velocity)
         self.measured_ns = now_ns
+        if self.fresh_wait is not None:
+            self._fresh_reading(now_ns)
         self._advance(now_ns)
         if self.phase != 'settling' or self.arrival_ns is None or now_ns < self.arrival_ns:
             return
