@@ -43,6 +43,7 @@
     tracking_tolerance: [0.05, 0.05, 0.05, 0.005]
     frozen_time: 0.25
     frozen_motion: [0.01, 0.01, 0.01, 0.001]
+    clock_tolerance: 0.1           # s, ROS time must run with the steady clock: else a fault
 /**/hardware_interface:
   ros__parameters:
     controller_type: joint_trajectory_controller   # or forward_command_controller
@@ -57,4 +58,5 @@
     state_timeout: 0.1
     max_command_age: 0.05          # s, a trajectory whose first point is older is refused
     starvation_margin: 0.02
+    clock_tolerance: 0.1           # s, a jump or standstill of ROS time: stop, deactivate
     rate_hz: 1000.0                # forward_command_controller only

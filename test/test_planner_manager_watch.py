@@ -28,7 +28,7 @@ def _heartbeat(node, state):
 
 
 def _silent(node, seconds=0.6):
-    node.manager_dog.last = node.now_ns() - int(seconds * 1e9)
+    node.manager_dog.last = node.steady_ns() - int(seconds * 1e9)   # (a steady watchdog)
     node.check_manager()
 
 

@@ -116,3 +116,18 @@ def test_a_disable_or_a_fault_stops_what_was_sent(gate):
     gate.enable(False, 31 * MS)
     assert gate.command_at(60 * MS) is not None               # a FCC keeps sampling the stop
     assert gate.command_at(int(t[-1]) + 10 * MS) is None
+
+
+def test_after_a_jump_of_the_clock_the_stop_starts_where_the_joints_are(gate):
+    # ROS time jumps 10 s forward at 30 ms: the trajectory in effect moves with it (the
+    # controller's clock jumped alike), so the stop at the new time starts from the sample
+    # in effect at 30 ms of the old one, not from the end it would have reached
+    assert gate.check(_traj(10 * MS, n=200), 5 * MS)[0]        # moving until 209 ms
+    at_30 = gate.command_at(30 * MS).copy()
+    jump = 10_000 * MS
+    gate.shift(jump)
+    assert np.array_equal(gate.command_at(30 * MS + jump), at_30)
+    gate.fail('a fault of the clock: ROS time jumped forward by 10.000 s')
+    t, q, v, a = gate.stop_now(30 * MS + jump)
+    assert t[0] >= 35 * MS + jump and np.all(np.abs(q[0] - at_30) <= 0.006)
+    assert np.allclose(v[-1], 0.0) and not gate.enabled

@@ -79,3 +79,14 @@ def test_a_derived_velocity_spans_20_ms_so_a_1_khz_quantization_step_stays_below
           .velocity[3] for i in range(100)]
     assert all(math.isnan(v) for v in vs[:20])               # until 20 ms of readings
     assert max(abs(v) for v in vs[20:]) <= 2e-3 + 1e-12
+
+
+def test_after_ros_time_went_back_velocities_are_derived_from_the_new_stamps():
+    reader = JointReader(BED)
+    nan = [math.nan] * 4
+    for k in range(4):
+        reader.read(_msg([0.1 + 0.01 * k, 0.2, 0.3, 0.04], nan, 10_000 * MS + 20 * k * MS), 0)
+    back = 20 * MS                    # a jump of 10 s back, then readings every 20 ms
+    assert np.isnan(reader.read(_msg([0.14, 0.2, 0.3, 0.04], nan, back), 0).velocity).all()
+    r = reader.read(_msg([0.15, 0.2, 0.3, 0.04], nan, back + 20 * MS), 0)
+    np.testing.assert_allclose(r.velocity, [0.5, 0.0, 0.0, 0.0])

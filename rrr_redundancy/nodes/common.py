@@ -14,6 +14,7 @@ import numpy as np
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
@@ -146,6 +147,7 @@ class ParamNode(Node):
 
     def __init__(self, name: str, **kwargs):
         self.meter = CallbackMeter()
+        self.steady_clock = Clock(clock_type=ClockType.STEADY_TIME)
         super().__init__(name, **kwargs)
         self._validators: Dict[str, Callable[[object], Optional[str]]] = {}
         self._tighten: Dict[str, str] = {}       # tighten-only safety limits: 'up', 'down'
@@ -230,6 +232,20 @@ class ParamNode(Node):
     def now_ns(self) -> int:
         """Return the node clock's time in ns."""
         return self.get_clock().now().nanoseconds
+
+    @staticmethod
+    def steady_ns() -> int:
+        """Return the steady clock's time in ns (CLOCK_MONOTONIC, as rcl's steady time)."""
+        return time.monotonic_ns()
+
+    def create_steady_timer(self, timer_period_sec, callback):
+        """
+        Create a metered timer on the steady clock: it fires whatever ROS time does.
+
+        For the watchdogs and safety checks: a timer on the node's clock stops with a
+        ``/clock`` that stops (``use_sim_time``), and a jump of ROS time delays or hurries it.
+        """
+        return self.create_timer(timer_period_sec, callback, clock=self.steady_clock)
 
     def publishers_of(self, topic: str) -> List[Endpoint]:
         """Return the publishers of resolved ``topic`` on the ROS graph, one per endpoint."""

@@ -32,7 +32,11 @@ was sent and deactivates the node (activate again to go on); a trajectory that r
 motion is stopped smoothly. Exactly one node may publish /actuator_trajectory
 (:class:`rrr_redundancy.runtime.publishers.SinglePublisher`, read from the ROS graph every
 0.2 s while active): a second one is a fault that stops and deactivates the same way, and
-activate is refused while it is there. Reports on /diagnostics.
+activate is refused while it is there. The watchdog and its timer run on the steady
+clock, and each tick compares ROS time with it
+(:class:`rrr_redundancy.runtime.clock_guard.ClockGuard`): a jump or a standstill of ROS
+time is a fault that stops and deactivates the same way (activate is refused until ROS time
+runs with the steady clock again). Reports on /diagnostics.
 """
 
 from __future__ import annotations
@@ -49,6 +53,7 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from .common import finite_list, ManagedParamNode, run, STREAM_QOS, TRAJECTORY_QOS
+from ..runtime.clock_guard import ClockGuard
 from ..runtime.hardware_gate import HardwareGate
 from ..runtime.joint_map import check_joint_names, JointReader
 from ..runtime.jtc import TrajectoryArrays
@@ -101,6 +106,10 @@ class HardwareInterface(ManagedParamNode):
                              'is this far in the past at its arrival (s; kinematics sends '
                              'them at least its min_lead_time ahead)', 0.001, 1.0,
                              read_only=True)
+        self.clock_guard = ClockGuard(self.param(
+            'clock_tolerance', 0.1, 'ROS time must advance as the steady clock does over each '
+            'watchdog tick (10 ms) within this (s), and never stand still longer: else a '
+            'fault that stops and deactivates', 0.01, 10.0, read_only=True))
         rate = self.param('rate_hz', 1000.0, 'forward_command_controller: command rate (Hz)',
                           1.0, 10000.0, read_only=True)
         self.controller, self.rate = controller, rate
@@ -155,21 +164,21 @@ class HardwareInterface(ManagedParamNode):
         self.ticks = 0
         made.append(self.create_subscription(JointState, 'joint_states', self.on_state,
                                              STREAM_QOS, raw=True))
-        made.append(self.create_timer(0.01, self.on_watchdog))
-        made.append(self.create_timer(1.0, self.publish_diagnostics))
+        made.append(self.create_steady_timer(0.01, self.on_watchdog))
+        made.append(self.create_steady_timer(1.0, self.publish_diagnostics))
         self.get_logger().info(f'configured: {self.kind} {self.controller}, joints '
                                f'{self.joints} <- {self.sources}')
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state):
         """Forward from now on: needs fresh joint states and the controller's subscriber."""
-        now = self.now_ns()
         if self.pub.get_subscription_count() == 0:
             self.get_logger().error(f'activate refused: nothing subscribes to '
                                     f'{self.pub.topic_name} (is the controller active?)')
             return TransitionCallbackReturn.FAILURE
-        why = self.publishers_fault()
-        ok, text = (False, f'refused: {why}') if why else self.gate.enable(True, now)
+        why = self.publishers_fault() or self.clock_guard.why
+        ok, text = self.gate.enable(True, self.steady_ns()) if not why else \
+            (False, f'refused: {why}')
         if not ok:
             self.get_logger().error(f'activate {text}')
             return TransitionCallbackReturn.FAILURE
@@ -247,7 +256,7 @@ class HardwareInterface(ManagedParamNode):
         except ValueError as exc:          # a joint missing, or a position not finite
             self.get_logger().error(f'/joint_states refused: {exc}', throttle_duration_sec=1.0)
             return
-        self.gate.on_state(r.position.tolist(), now)
+        self.gate.on_state(r.position.tolist(), self.steady_ns())   # (its watchdog's time)
 
     def on_trajectory(self, msg: bytes):
         """Gate one trajectory; forward it to a JTC."""
@@ -287,9 +296,20 @@ class HardwareInterface(ManagedParamNode):
             self.pub.publish(Float64MultiArray(data=[float(v) for v in q]))
 
     def on_watchdog(self):
-        """Trip the state watchdog; stop a trajectory that runs out in motion."""
+        """
+        Check the clock, the state watchdog and the publishers; stop a starved trajectory.
+
+        On the steady clock. A jump of ROS time moves the trajectories in effect with it
+        (the controller's clock jumped alike), so that the stop starts where the joints are.
+        """
         now = self.now_ns()
-        fault = self.gate.check_watchdogs(now)
+        fault = None
+        clock = self.clock_guard.check(self.steady_ns(), now)
+        if clock and self.gate.enabled:
+            self.gate.shift(self.clock_guard.jump_on_grid())
+            fault = f'a fault of the clock: {clock}'
+            self.gate.fail(fault)
+        fault = fault or self.gate.check_watchdogs(self.steady_ns())
         self.ticks += 1
         if not fault and self.gate.enabled and self.ticks % PUBLISHERS_PERIOD_TICKS == 0:
             fault = self.publishers_fault()
@@ -321,7 +341,7 @@ class HardwareInterface(ManagedParamNode):
         self.publish_status(level, g.fault or ('active' if g.enabled else 'inactive'), {
             'enabled': g.enabled, 'fault': g.fault or '', 'controller_type': self.kind,
             'forwarded': g.forwarded, 'refused': g.refused, 'last_refusal': g.last_refusal,
-            'stops': g.stops, 'state_age_s': g.state_wd.age(now),
+            'stops': g.stops, 'state_age_s': g.state_wd.age(self.steady_ns()),
             'trajectory_publisher': self.traj_publishers.owner or '',
             'trajectory_publisher_duplicates': self.traj_publishers.duplicates,
             'trajectory_left_s': (end - now) * 1e-9 if end is not None else math.nan,

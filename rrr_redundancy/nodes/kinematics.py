@@ -11,7 +11,7 @@ and tests), ~/commanded_end (JointState, transient local: the last point of what
 stamped with its time, where the controller holds once that runs out; the manager's
 approach moves start there; before anything is sent, one without joints: the controller
 holds where it measures), ~/fault (String, transient local: why it holds on implausible
-feedback or a second publisher, '' when it does not) and /diagnostics; serves ~/reset
+feedback, a second publisher or the clock, '' when it does not) and /diagnostics; serves ~/reset
 (Trigger: clear that fault).
 
 A refused trajectory is not published; the trajectory in effect is replaced by a smooth stop
@@ -31,6 +31,13 @@ Exactly one node may publish /task_trajectory
 (:class:`rrr_redundancy.runtime.publishers.SinglePublisher`, read from the ROS graph every
 ``PUBLISHERS_PERIOD_TICKS`` safety periods): a second one latches a fault the same way,
 named on ~/fault, and ~/reset clears it once one node is left.
+
+The watchdog ages and the safety timer run on the steady clock, and every tick compares ROS
+time with it (:class:`rrr_redundancy.runtime.clock_guard.ClockGuard`): a jump of ROS time
+(forward or back, beyond ``clock_tolerance``) or a standstill (a ``/clock`` that stopped) is
+a fault of the clock, latched the same way; after a jump the trajectories in effect move
+with the clock (the controller's is the same clock), so that the stop starts where the
+actuators are. ~/reset clears it once ROS time runs with the steady clock again.
 """
 
 from __future__ import annotations
@@ -50,6 +57,7 @@ from .common import (COMMANDED_END_QOS, FAULT_QOS, finite_list, ParamNode, run, 
                      TRAJECTORY_QOS)
 from ..config import config_file
 from ..mechanism import Mechanism
+from ..runtime.clock_guard import ClockGuard
 from ..runtime.feedback import FeedbackCheck, FeedbackLimits
 from ..runtime.joint_map import check_joint_names, JointReader
 from ..runtime.messages import (joint_state_bytes, joint_state_of, trajectory_bytes,
@@ -128,6 +136,11 @@ class Kinematics(ParamNode):
                        tighten='down')))
         self.feedback_fault = ''          # why it holds on implausible feedback (latched)
         self.publisher_fault = ''         # why it holds on a second publisher (latched)
+        self.clock_fault = ''             # why it holds on a jump of ROS time (latched)
+        self.clock_guard = ClockGuard(self.param(
+            'clock_tolerance', 0.1, 'ROS time must advance as the steady clock does over '
+            'each safety tick within this (s), and never stand still longer: else a fault '
+            'of the clock', 0.01, 10.0, read_only=True))
         self.task_publishers = None       # SinglePublisher, with the task subscription
         self.ticks = 0
         self.bad_reading = ''             # why the latest /joint_states was refused
@@ -159,10 +172,10 @@ class Kinematics(ParamNode):
         self.last = None
         self.min_det = math.inf
         self.last_monitor = None
-        self.create_timer(SAFETY_PERIOD_NS * 1e-9, self.on_timer)   # whatever the monitor rate
+        self.create_steady_timer(SAFETY_PERIOD_NS * 1e-9, self.on_timer)   # (steady clock)
         self.retry_timer = self.create_timer(1.0, self.on_retry)      # one-shot, when asked
         self.retry_timer.cancel()
-        self.create_timer(1.0, self.publish_diagnostics)
+        self.create_steady_timer(1.0, self.publish_diagnostics)
         self.ready = True
 
     def apply_parameters(self, params):
@@ -277,9 +290,10 @@ class Kinematics(ParamNode):
                 self.get_logger().error(self.bad_reading, throttle_duration_sec=1.0)
             return
         self.bad_reading = ''
-        if self.state_dog.expired(now) and self.state_dog.last is not None:
+        steady = self.steady_ns()
+        if self.state_dog.expired(steady) and self.state_dog.last is not None:
             self.sender.forget()          # the controller may have restarted: it has nothing
-        self.state_dog.feed(now)
+        self.state_dog.feed(steady)
         if not self.feedback_fault:
             cmd = self.sender.sent.at(r.stamp_ns)
             why = self.feedback.check(r.stamp_ns, r.position,
@@ -310,9 +324,31 @@ class Kinematics(ParamNode):
             self.latched(now, why)
         return why
 
+    def latched_fault(self) -> str:
+        """Return the fault kinematics holds on (latched until ~/reset), or ''."""
+        return self.publisher_fault or self.clock_fault or self.feedback_fault
+
+    def check_clock(self, now: int):
+        """
+        Latch a fault when ROS time jumped or stood still against the steady clock.
+
+        After a jump, what is in effect (checked, and sent to the controller) moves with the
+        clock, as the controller's own trajectory does: the stop starts where the actuators
+        are, stamped on the new time.
+        """
+        why = self.clock_guard.check(self.steady_ns(), now)
+        jump = self.clock_guard.jump_on_grid()
+        if jump:                          # (latched already or not: the clock moved on)
+            self.gate.published.shift(jump)
+            self.sender.shift(jump)
+            self.feedback.clear()
+        if why and not self.clock_fault:
+            self.clock_fault = why
+            self.latched(now, why)
+
     def latched(self, now: int, why: str):
         """Publish a fault just latched on ~/fault, stop, report."""
-        self.fault_pub.publish(String(data=self.publisher_fault or self.feedback_fault))
+        self.fault_pub.publish(String(data=self.latched_fault()))
         self.get_logger().error(f'{why}; /kinematics/reset clears it')
         self.stop(now, why)
         self.publish_diagnostics()
@@ -330,26 +366,34 @@ class Kinematics(ParamNode):
         now = self.now_ns()
         response.success = False
         r = self.joints.last
-        if self.publisher_fault:
-            why = self.check_publishers(now)
+        cleared = []
+        for kind in ('publisher_fault', 'clock_fault'):
+            if not getattr(self, kind):
+                continue
+            why = self.check_publishers(now) if kind == 'publisher_fault' \
+                else self.clock_guard.why
             if why:
+                if cleared:               # (what was cleared before it)
+                    self.fault_pub.publish(String(data=self.latched_fault()))
                 response.message = f'cannot reset: {why}'
                 return response
-            old, self.publisher_fault = self.publisher_fault, ''
-            self.fault_pub.publish(String(data=self.feedback_fault))
-            self.get_logger().info(f'reset: one publisher left ({old})')
+            self.get_logger().info(f'reset: cleared ({getattr(self, kind)})')
+            setattr(self, kind, '')
+            cleared.append(f'one publisher on {self.task_publishers.topic} left '
+                           f'({self.task_publishers.owner})' if kind == 'publisher_fault'
+                           else 'ROS time runs with the steady clock again')
+        if cleared:
+            self.fault_pub.publish(String(data=self.latched_fault()))
             if not self.feedback_fault:
-                response.success = True
-                response.message = f'one publisher on {self.task_publishers.topic} left ' \
-                                   f'({self.task_publishers.owner})'
+                response.success, response.message = True, '; '.join(cleared)
                 return response
         if not self.feedback_fault:
             response.success, response.message = True, 'no fault of the feedback to clear'
         elif self.bad_reading:
             response.message = f'cannot reset: {self.bad_reading}'
-        elif r is None or self.state_dog.expired(now):
+        elif r is None or self.state_dog.expired(self.steady_ns()):
             response.message = f'cannot reset: no /joint_states for ' \
-                               f'{self.state_dog.age(now):.3f} s'
+                               f'{self.state_dog.age(self.steady_ns()):.3f} s'
         else:
             cmd = self.sender.sent.at(r.stamp_ns)
             self.feedback.clear()
@@ -401,6 +445,7 @@ class Kinematics(ParamNode):
         process about 2 % of a core here (benchmarks/bench_rclpy.py).
         """
         now = self.now_ns()
+        self.check_clock(now)
         self.ticks += 1
         if self.ticks % PUBLISHERS_PERIOD_TICKS == 0:
             self.check_publishers(now)
@@ -450,8 +495,12 @@ class Kinematics(ParamNode):
         if self.feedback_fault:
             return f'holding on a fault of the feedback: {self.feedback_fault} ' \
                    f'(/kinematics/reset clears it)'
-        if self.state_dog.expired(now):
-            return f'no /joint_states for {self.state_dog.age(now):.3f} s (state_timeout ' \
+        if self.clock_fault:
+            return f'holding on a fault of the clock: {self.clock_fault} ' \
+                   f'(/kinematics/reset clears it)'
+        steady = self.steady_ns()
+        if self.state_dog.expired(steady):
+            return f'no /joint_states for {self.state_dog.age(steady):.3f} s (state_timeout ' \
                    f'{self.state_dog.timeout:g} s): holding'
         return ''
 
@@ -481,7 +530,7 @@ class Kinematics(ParamNode):
             'predicted_dxy_m': float(r.dxy.reshape(-1)[0]) if r else math.nan,
             'predicted_dphi_rad': float(r.dphi.reshape(-1)[0]) if r else math.nan,
             'det_hard': self.gate.det_hard, 'feedback_fault': self.feedback_fault,
-            'publisher_fault': self.publisher_fault,
+            'publisher_fault': self.publisher_fault, 'clock_fault': self.clock_fault,
             'task_publisher': self.task_publishers.owner if self.task_publishers else '',
             'task_publisher_duplicates': (self.task_publishers.duplicates
                                           if self.task_publishers else 0),

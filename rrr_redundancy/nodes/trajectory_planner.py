@@ -103,7 +103,7 @@ class TrajectoryPlanner(ParamNode):
         self.manager_state = ''
         self.manager_hold = ''        # the reason of the current episode ('' = none)
         self.manager_held = False     # this node held the motion for it
-        self.create_timer(0.05, self.check_manager)
+        self.create_steady_timer(0.05, self.check_manager)
         self.create_timer(1.0, self.publish_diagnostics)
         self.ready = True
 
@@ -232,7 +232,7 @@ class TrajectoryPlanner(ParamNode):
 
     def on_manager_state(self, msg: String):
         """Feed the manager watchdog."""
-        self.manager_dog.feed(self.now_ns())
+        self.manager_dog.feed(self.steady_ns())      # (a watchdog ages on the steady clock)
         self.manager_state = msg.data
 
     def check_manager(self):
@@ -252,8 +252,9 @@ class TrajectoryPlanner(ParamNode):
         core = self.core
         now = self.now_ns()
         why = ''
-        if self.manager_dog.expired(now):
-            why = f'no /redundancy_manager/state for {self.manager_dog.age(now):.3f} s'
+        steady = self.steady_ns()
+        if self.manager_dog.expired(steady):
+            why = f'no /redundancy_manager/state for {self.manager_dog.age(steady):.3f} s'
         elif self.manager_state.startswith('fault'):
             why = f'the redundancy manager is in {self.manager_state.split(" |")[0]}'
         silent = self.manager_hold.startswith('no /redundancy')

@@ -45,8 +45,8 @@ TOPICS: Tuple[Topic, ...] = (
     Topic('/kinematics/commanded_end', 'sensor_msgs/msg/JointState', True, False,
           'where the controller holds when what kinematics sent runs out'),
     Topic('/kinematics/fault', 'std_msgs/msg/String', True, False,
-          'why kinematics holds on implausible feedback or a second publisher (empty when '
-          'it does not)'),
+          'why kinematics holds on implausible feedback, a second publisher or the clock '
+          '(empty when it does not)'),
     Topic('/joint_states', 'sensor_msgs/msg/JointState', False, True,
           'the measured actuator positions (joint_state_broadcaster, or the mock)'),
     Topic('/ee_pose_measured', 'geometry_msgs/msg/PoseStamped', False, False,

@@ -22,7 +22,10 @@ kinematics' own gate, whether one may go to the controller:
   successor, is replaced by a smooth stop along its own path (:func:`.smooth_stop`).
 
 The trajectories in effect are kept as a :class:`~.timeline.Timeline`, from which a
-forward_command_controller is fed by :meth:`HardwareGate.command_at`. Times are ns.
+forward_command_controller is fed by :meth:`HardwareGate.command_at`. Times are ns of ROS
+time, but the state watchdog's (:meth:`HardwareGate.on_state`, :meth:`HardwareGate.enable`,
+:meth:`HardwareGate.check_watchdogs`) are the steady clock's in the node, so that a jump of
+ROS time does not blind it; :meth:`HardwareGate.shift` moves what is in effect after one.
 """
 
 from __future__ import annotations
@@ -158,6 +161,11 @@ class HardwareGate:
     def fail(self, reason: str):
         """Latch a fault found outside the gate (a second publisher): disabled, like a trip."""
         self.fault, self.enabled = reason, False
+
+    def shift(self, offset_ns: int):
+        """Move the trajectories in effect by ``offset_ns`` (the clock jumped by that much)."""
+        self.effect.shift(offset_ns)
+        self.stopping_until += int(offset_ns)
 
     def starving(self, now_ns: int):
         """

@@ -92,6 +92,8 @@ class JointReader:
         stamp = _stamp_ns(msg) or int(now_ns)
         derived = ~np.isfinite(vel)
         hist = self.history
+        if hist and stamp < hist[-1][0]:
+            hist.clear()                   # ROS time went back (a jump): derive from here on
         while len(hist) > 1 and stamp - hist[1][0] >= self.min_span_ns:
             hist.popleft()                 # keep the newest reading at least min_span back
         if derived.any():

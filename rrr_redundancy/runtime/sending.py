@@ -88,6 +88,12 @@ class Sender:
         self.first_ns = 0
         self.same = None
 
+    def shift(self, offset_ns: int):
+        """Move what was sent by ``offset_ns``: the controller's clock jumped as ours did."""
+        self.sent.shift(offset_ns)
+        self.first_ns += int(offset_ns)
+        self.same = None
+
     def first_difference(self, checked: Timeline, now_ns: int) -> Optional[int]:
         """
         Return the first time after now where the checked samples differ from the sent.

@@ -48,6 +48,11 @@ class Timeline:
         self.values = np.concatenate([self.values[start:cut], values])
         self.version += 1
 
+    def shift(self, offset_ns: int):
+        """Move every sample by ``offset_ns`` (onto a clock that jumped by that much)."""
+        self.t_ns = self.t_ns + np.int64(offset_ns)
+        self.version += 1
+
     def at(self, t_ns: int) -> Optional[Tuple[int, np.ndarray]]:
         """Return (time, values) of the sample in effect at ``t_ns`` (None before any)."""
         i = int(np.searchsorted(self.t_ns, t_ns, side='right')) - 1

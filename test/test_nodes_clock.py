@@ -1,0 +1,158 @@
+"""
+ROS time that jumps or stops, with ``use_sim_time``: kinematics holds, on the steady clock.
+
+Kinematics and the mock driver run as processes with ``use_sim_time``; a thread of this
+process is their ``/clock`` (200 Hz: the system time plus an offset, or stopped), and this
+process plays the manager (the valid task trajectory at the start pose every 100 ms, stamped
+on that clock). A jump of 10 s forward, then back, and a ``/clock`` that stops: each time
+kinematics latches a fault of the clock on /kinematics/fault (a watchdog in ROS time would
+be blind for the length of the jump, and its timer would not fire without /clock), publishes
+nothing more while the robot stands still (measured at the mock), refuses its reset while
+ROS time still stands, and takes it once ROS time runs again; then the valid stream, on the
+new time, goes through. Every wait is on an event, bounded.
+"""
+
+import re
+import threading
+import time
+
+from conftest import BROADCASTER, close_session, make_session
+import numpy as np
+import pytest
+from test_nodes_bad_input import _start_pose, Feeder
+
+MS = 1_000_000
+SIM = {'use_sim_time': True}
+
+
+class SimClock:
+    """/clock from its own thread every 5 ms: the system time plus ``offset_ns``, or none."""
+
+    def __init__(self, node):
+        from rosgraph_msgs.msg import Clock
+        self.msg = Clock
+        self.pub = node.create_publisher(Clock, '/clock', 10)
+        self.offset_ns = 0
+        self.running = True
+        self.last = time.time_ns()
+        self.done = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def now_ns(self) -> int:
+        return self.last
+
+    def _run(self):
+        while not self.done.wait(0.005):
+            if self.running:
+                self.last = time.time_ns() + self.offset_ns
+                msg = self.msg()
+                msg.clock.sec, msg.clock.nanosec = divmod(self.last, 1_000_000_000)
+                self.pub.publish(msg)
+
+    def close(self):
+        self.done.set()
+        self.thread.join(2.0)
+
+
+class SimFeeder(Feeder):
+    """The manager's valid stream, stamped on the simulated clock."""
+
+    def __init__(self, node, pose, clock):
+        self.clock = clock
+        super().__init__(node, pose)
+
+    def samples(self, n=200):
+        t = (self.clock.now_ns() + 40 * MS) // MS * MS + MS * np.arange(n, dtype=np.int64)
+        return t, np.tile([*self.pose, 0.0], (n, 1))
+
+
+def _trigger(session, service):
+    from std_srvs.srv import Trigger
+    client = session.mon.create_client(Trigger, service)
+    res = session.call(client, Trigger.Request(), 10.0, service)
+    session.mon.destroy_client(client)
+    return res.success, res.message
+
+
+@pytest.fixture(scope='module')
+def rig(ros_context, process_group):
+    """Start kinematics and the mock on sim time; yield (session, faults, clock)."""
+    from std_msgs.msg import String
+
+    from rrr_redundancy.nodes.common import FAULT_QOS
+    start, _ = _start_pose()
+    session = make_session(ros_context, process_group, name='clock_monitor',
+                           record_commands=True)
+    clock = SimClock(session.mon)
+    process_group.start('mock_driver', {'initial_pose': list(start), **BROADCASTER, **SIM})
+    process_group.start('kinematics', SIM)
+    faults = []
+    session.mon.create_subscription(String, '/kinematics/fault',
+                                    lambda m: faults.append(m.data), FAULT_QOS)
+    SimFeeder(session.mon, start, clock)
+    session.mon.recording = True
+    try:
+        session.spin_until(lambda: len(session.mon.rec.arrivals.get('actuator', [])) >= 3,
+                           30.0, 'actuator trajectories from the valid stream')
+        yield session, faults, clock
+    finally:
+        clock.close()
+        close_session(session)
+
+
+def _fault(session, faults, pattern):
+    """Wait for a fault on /kinematics/fault matching ``pattern``; return it."""
+    session.spin_until(lambda: faults and re.match(pattern, faults[-1]), 5.0,
+                       f'a fault matching {pattern!r}')
+    return faults[-1]
+
+
+def _nothing_published(session, measured_still=True):
+    """Kinematics publishes nothing for 1 s of valid trajectories; the robot stands still."""
+    arrivals = session.mon.rec.arrivals['actuator']
+    session.spin_for(0.3)                # the stop, published with the fault, arrives
+    n, m = len(arrivals), len(session.mon.rec.measured)
+    session.spin_for(1.0)
+    assert len(arrivals) == n, 'kinematics published during a fault of the clock'
+    if measured_still:
+        still = np.array(session.mon.rec.measured[m:])[:, 1:]
+        assert len(still) >= 10 and np.ptp(still, axis=0).max() <= 1e-9
+
+
+def _reset_and_flow(session, faults):
+    """Reset kinematics (asked again while ROS time is not sound yet); the stream flows."""
+    deadline = time.monotonic() + 10.0
+    ok, msg = _trigger(session, '/kinematics/reset')
+    while not ok and time.monotonic() < deadline:
+        session.spin_for(0.2)
+        ok, msg = _trigger(session, '/kinematics/reset')
+    assert ok and msg == 'ROS time runs with the steady clock again', msg
+    session.spin_until(lambda: faults[-1] == '', 5.0, 'the fault cleared on /kinematics/fault')
+    arrivals = session.mon.rec.arrivals['actuator']
+    n = len(arrivals)
+    session.spin_until(lambda: len(arrivals) >= n + 3, 5.0, 'the valid stream again')
+
+
+@pytest.mark.parametrize('jump_s, way', [(10.0, 'forward'), (-10.0, 'back')])
+def test_a_jump_of_ros_time_holds_kinematics_until_reset(rig, jump_s, way):
+    session, faults, clock = rig
+    clock.offset_ns += int(jump_s * 1e9)
+    why = _fault(session, faults, f'ROS time jumped {way} by ([0-9.]+) s against the steady')
+    size = float(re.search(r'by ([0-9.]+) s', why).group(1))
+    assert abs(size - abs(jump_s)) < 0.05, why
+    _nothing_published(session)
+    _reset_and_flow(session, faults)
+    session.check()
+
+
+def test_a_clock_that_stops_holds_kinematics_until_it_runs_again(rig):
+    session, faults, clock = rig
+    clock.running = False
+    _fault(session, faults, r'ROS time stood still for [0-9.]+ s while the steady clock ran')
+    _nothing_published(session, measured_still=False)   # (the mock's time stands too)
+    ok, msg = _trigger(session, '/kinematics/reset')
+    assert not ok and msg.startswith('cannot reset: ROS time stood still for '), msg
+    clock.running = True                 # on from the system time: a jump forward
+    _reset_and_flow(session, faults)
+    session.check()
