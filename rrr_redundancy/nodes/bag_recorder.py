@@ -52,6 +52,10 @@ def message_class(msgtype: str):
 class BagRecorder(ParamNode):
     """Write the run's topics, serialized, into a bag."""
 
+    #: a recorder takes what it can match, and is no input of the robot: a topic it could
+    #: not match is missing from the bag, and the analysis names what it then cannot compute
+    REPORT_INCOMPATIBLE = False
+
     def __init__(self, **kwargs):
         super().__init__('bag_recorder', **kwargs)
         output = self.param('output', '', 'the bag directory to create (must not exist)',

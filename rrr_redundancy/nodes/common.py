@@ -9,12 +9,13 @@ import sys
 import time
 from typing import Callable, Dict, List, Optional, Tuple
 
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import numpy as np
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
@@ -22,12 +23,13 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.lifecycle import LifecycleNodeMixin
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_policy_name_from_kind, QoSProfile,
+                       ReliabilityPolicy)
 from rclpy.signals import SignalHandlerOptions
 
 from .params_file import check_params_files
 from ..runtime.messages import status
-from ..runtime.publishers import Endpoint, fully_qualified
+from ..runtime.publishers import Endpoint, fully_qualified, UNKNOWN_NODE
 
 PACKAGE = 'rrr_redundancy'
 
@@ -145,15 +147,25 @@ def loosens(name: str, old, new, tighten: str) -> Optional[str]:
 class ParamNode(Node):
     """A Node with a compact way to declare validated parameters, and metered callbacks."""
 
+    #: report publishers that cannot match a subscription of this node (QoS, type)
+    REPORT_INCOMPATIBLE = True
+
     def __init__(self, name: str, **kwargs):
         self.meter = CallbackMeter()
+        # (before Node.__init__: with use_sim_time, it subscribes /clock through our
+        # create_subscription)
         self.steady_clock = Clock(clock_type=ClockType.STEADY_TIME)
+        self.graph_events: Dict[str, str] = {}    # topic -> the last incompatible publisher
+        self._watched: Dict[str, str] = {}        # subscribed topic -> its message type
+        self._types_reported = set()
         super().__init__(name, **kwargs)
         self._validators: Dict[str, Callable[[object], Optional[str]]] = {}
         self._tighten: Dict[str, str] = {}       # tighten-only safety limits: 'up', 'down'
         self.ready = False   # set at the end of the subclass's __init__
         self.add_on_set_parameters_callback(self._validate)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, 'diagnostics', 10)
+        if self.REPORT_INCOMPATIBLE:
+            self.create_steady_timer(1.0, self.check_publisher_types)
 
     def param(self, name: str, default, description: str, lo=None, hi=None, step=0.0,
               read_only: bool = False, validator=None, tighten: Optional[str] = None):
@@ -210,10 +222,57 @@ class ParamNode(Node):
         return None
 
     def create_subscription(self, msg_type, topic, callback, *args, **kwargs):
-        """Create a subscription whose callback is metered (:class:`CallbackMeter`)."""
+        """
+        Create a subscription whose callback is metered (:class:`CallbackMeter`).
+
+        With :attr:`REPORT_INCOMPATIBLE`, a publisher on the topic whose QoS or message type
+        cannot match it (so that nothing it sends arrives) is reported (:meth:`report_graph`).
+        """
+        if self.REPORT_INCOMPATIBLE and 'event_callbacks' not in kwargs:
+            name = self.resolve_topic_name(topic)
+            kwargs['event_callbacks'] = self._incompatible_callbacks(name)
+            pkg = msg_type.__module__.split('.')[0]
+            self._watched[name] = f'{pkg}/msg/{msg_type.__name__}'
         return super().create_subscription(msg_type, topic,
                                            self.meter.wrap(topic, callback),
                                            *args, **kwargs)
+
+    def check_publisher_types(self):
+        """
+        Report a publisher of another message type on a subscribed topic, from the graph.
+
+        DDS never matches it, and Fast DDS raises no event for it here: read every second.
+        """
+        for topic, want in self._watched.items():
+            for e in self.publishers_of(topic):
+                key = (topic, e.node, e.topic_type)
+                if e.topic_type != want and not e.node.endswith(UNKNOWN_NODE) and \
+                        key not in self._types_reported:
+                    self._types_reported.add(key)
+                    self.report_graph(topic, f'{e.node} publishes {topic} as {e.topic_type}, '
+                                      f'not {want}: nothing it sends is received')
+
+    def _incompatible_callbacks(self, name: str) -> SubscriptionEventCallbacks:
+        def qos(info):
+            self.report_graph(name, f'a publisher of {name} offers a QoS this subscription '
+                              f'cannot take ({qos_policy_name_from_kind(info.last_policy_kind)}'
+                              f'; {info.total_count} so far): nothing it sends is received')
+
+        def kind(info):
+            self.report_graph(name, f'a publisher of {name} has another message type '
+                              f'({info.total_count} so far): nothing it sends is received')
+        return SubscriptionEventCallbacks(incompatible_qos=qos, incompatible_type=kind)
+
+    def report_graph(self, topic: str, why: str):
+        """
+        Report a publisher the middleware cannot match: a log line, a WARN on /diagnostics.
+
+        The WARN is the status ``<node>/graph``; the node's own status keeps every topic's
+        last report in ``incompatible_publishers`` from then on.
+        """
+        self.graph_events[topic] = why
+        self.get_logger().warning(why)
+        self.publish_status(DiagnosticStatus.WARN[0], why, {'topic': topic}, part='graph')
 
     def create_timer(self, timer_period_sec, callback, *args, **kwargs):
         """Create a timer whose callback is metered (:class:`CallbackMeter`)."""
@@ -221,12 +280,20 @@ class ParamNode(Node):
                                     self.meter.wrap(callback.__name__, callback),
                                     *args, **kwargs)
 
-    def publish_status(self, level: int, message: str, values: Dict[str, object]):
-        """Publish one DiagnosticStatus named after the node on /diagnostics (+ callback_cpu)."""
+    def publish_status(self, level: int, message: str, values: Dict[str, object],
+                       part: str = ''):
+        """
+        Publish one DiagnosticStatus named after the node on /diagnostics (+ callback_cpu).
+
+        ``part``: of the node (the status is then ``<node>/<part>``), for an event that is
+        not the node's periodic report.
+        """
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
-        values = dict(values, callback_cpu=self.meter.summary())
-        arr.status = [status(f'{self.get_name()}', level, message, values)]
+        values = dict(values, callback_cpu=self.meter.summary(),
+                      incompatible_publishers='; '.join(self.graph_events.values()))
+        name = self.get_name() + (f'/{part}' if part else '')
+        arr.status = [status(name, level, message, values)]
         self.diagnostics_pub.publish(arr)
 
     def now_ns(self) -> int:
