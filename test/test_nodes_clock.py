@@ -67,14 +67,6 @@ class SimFeeder(Feeder):
         return t, np.tile([*self.pose, 0.0], (n, 1))
 
 
-def _trigger(session, service):
-    from std_srvs.srv import Trigger
-    client = session.mon.create_client(Trigger, service)
-    res = session.call(client, Trigger.Request(), 10.0, service)
-    session.mon.destroy_client(client)
-    return res.success, res.message
-
-
 @pytest.fixture(scope='module')
 def rig(ros_context, process_group):
     """Start kinematics and the mock on sim time; yield (session, faults, clock)."""
@@ -122,11 +114,7 @@ def _nothing_published(session, measured_still=True):
 
 def _reset_and_flow(session, faults):
     """Reset kinematics (asked again while ROS time is not sound yet); the stream flows."""
-    deadline = time.monotonic() + 10.0
-    ok, msg = _trigger(session, '/kinematics/reset')
-    while not ok and time.monotonic() < deadline:
-        session.spin_for(0.2)
-        ok, msg = _trigger(session, '/kinematics/reset')
+    ok, msg = session.trigger_until_done('/kinematics/reset')
     assert ok and msg == 'ROS time runs with the steady clock again', msg
     session.spin_until(lambda: faults[-1] == '', 5.0, 'the fault cleared on /kinematics/fault')
     arrivals = session.mon.rec.arrivals['actuator']
@@ -151,7 +139,7 @@ def test_a_clock_that_stops_holds_kinematics_until_it_runs_again(rig):
     clock.running = False
     _fault(session, faults, r'ROS time stood still for [0-9.]+ s while the steady clock ran')
     _nothing_published(session, measured_still=False)   # (the mock's time stands too)
-    ok, msg = _trigger(session, '/kinematics/reset')
+    ok, msg = session.trigger('/kinematics/reset')
     assert not ok and msg.startswith('cannot reset: ROS time stood still for '), msg
     clock.running = True                 # on from the system time: a jump forward
     _reset_and_flow(session, faults)

@@ -54,14 +54,6 @@ def _now(session):
     return session.mon.get_clock().now().nanoseconds
 
 
-def _trigger(session, service):
-    from std_srvs.srv import Trigger
-    client = session.mon.create_client(Trigger, service)
-    res = session.call(client, Trigger.Request(), 10.0, service)
-    session.mon.destroy_client(client)
-    return res.success, res.message
-
-
 def _start_and_wait_for(session, state):
     session.mon.rec.clear()
     session.mon.recording = True
@@ -111,11 +103,11 @@ def _finish_after_reset(session, group):
     if 'kinematics holds' in _manager(session):
         _kinematics_reset(session)
     deadline = time.monotonic() + 10.0
-    ok, msg = _trigger(session, '/redundancy_manager/reset')
+    ok, msg = session.trigger('/redundancy_manager/reset')
     while not ok and (msg.startswith('cannot reset: no ') or 'kinematics holds (' in msg) \
             and time.monotonic() < deadline:
         session.spin_for(0.2)
-        ok, msg = _trigger(session, '/redundancy_manager/reset')
+        ok, msg = session.trigger('/redundancy_manager/reset')
     assert ok, msg
     try:
         session.spin_until(lambda: session.mon.planner_state == 'done', 30.0,
@@ -254,11 +246,7 @@ def test_planner_killed_kinematics_stops_on_its_path(suite):
 
 def _kinematics_reset(session):
     """Clear kinematics' fault of the feedback (asked again while it cannot, bounded)."""
-    deadline = time.monotonic() + 10.0
-    ok, msg = _trigger(session, '/kinematics/reset')
-    while not ok and msg.startswith('cannot reset') and time.monotonic() < deadline:
-        session.spin_for(0.2)
-        ok, msg = _trigger(session, '/kinematics/reset')
+    ok, msg = session.trigger_until_done('/kinematics/reset')
     assert ok, msg
 
 
@@ -280,11 +268,11 @@ def test_a_stuck_delta_is_found_by_kinematics_and_holds(suite):
     assert _still_tl(session.mon.rec.poses, t0) <= 1e-12      # the end-effector stays held
     # (kinematics' stop ends 130 ms after the fault: lead_time and stop_ramp_time)
     assert _still_tl(session.mon.rec.commands, t0 + 200 * MS) <= 1e-12
-    ok, msg = _trigger(session, '/redundancy_manager/reset')
+    ok, msg = session.trigger('/redundancy_manager/reset')
     assert not ok and msg.endswith('call /kinematics/reset first'), msg
     # still stuck, at rest, beyond the tracking tolerance from where kinematics' stop ended:
     # its reset takes the robot where it is measured, and holds it there
-    ok, msg = _trigger(session, '/kinematics/reset')
+    ok, msg = session.trigger('/kinematics/reset')
     assert ok and msg.startswith('fault of the feedback cleared'), msg
     session.spin_until(lambda: abs(session.mon.rec.commands.values[-1][3]) <= 1e-12, 5.0,
                        'the hold where delta is measured')
@@ -319,12 +307,12 @@ def test_implausible_feedback_stops_kinematics_and_holds_the_suite(suite, fault,
         '_message', '') for r in reasons), 3.0, "kinematics' reason on /diagnostics")
     session.spin_for(1.0)
     assert _still_tl(session.mon.rec.commands, t0 + 200 * MS) <= 1e-12
-    ok, msg = _trigger(session, '/redundancy_manager/reset')
+    ok, msg = session.trigger('/redundancy_manager/reset')
     # (the manager refuses the reading too: its measured delta is not fresh)
     assert not ok and (msg.endswith('call /kinematics/reset first') or
                        msg.startswith('cannot reset: no /joint_states')), msg
     if 'fault_frozen_encoder' not in fault:       # (a frozen reading at rest looks sound)
-        ok, msg = _trigger(session, '/kinematics/reset')
+        ok, msg = session.trigger('/kinematics/reset')
         assert not ok and any(r in msg for r in reasons), msg
     assert session.set_parameters('mock_driver', {k: '' for k in fault}) == [(True, '')]
     _finish_after_reset(session, group)

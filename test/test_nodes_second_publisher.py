@@ -12,7 +12,6 @@ through again. Every wait is on an event, bounded.
 """
 
 import signal
-import time
 
 from conftest import BROADCASTER, close_session, make_session
 import numpy as np
@@ -20,14 +19,6 @@ import pytest
 from test_nodes_bad_input import _start_pose, Feeder
 
 STRAY = 'stray_planner'
-
-
-def _trigger(session, service):
-    from std_srvs.srv import Trigger
-    client = session.mon.create_client(Trigger, service)
-    res = session.call(client, Trigger.Request(), 10.0, service)
-    session.mon.destroy_client(client)
-    return res.success, res.message
 
 
 @pytest.fixture(scope='module')
@@ -76,15 +67,11 @@ def test_a_second_publisher_holds_kinematics_until_it_left(rig, process_group):
     still = np.array(session.mon.rec.measured[m:])[:, 1:]
     assert len(still) >= 10 and np.ptp(still, axis=0).max() <= 1e-9   # stands still
 
-    ok, msg = _trigger(session, '/kinematics/reset')
+    ok, msg = session.trigger('/kinematics/reset')
     assert not ok and msg.startswith('cannot reset: a second publisher') and STRAY in msg
 
     process_group.kill(STRAY, signal.SIGINT)       # it leaves the graph as it exits
-    deadline = time.monotonic() + 10.0
-    ok, msg = _trigger(session, '/kinematics/reset')
-    while not ok and time.monotonic() < deadline:
-        session.spin_for(0.2)
-        ok, msg = _trigger(session, '/kinematics/reset')
+    ok, msg = session.trigger_until_done('/kinematics/reset')
     assert ok and msg == ('one publisher on /task_trajectory left '
                           '(/second_publisher_monitor)'), msg
     session.spin_until(lambda: faults[-1] == '', 5.0, 'the fault cleared on /kinematics/fault')

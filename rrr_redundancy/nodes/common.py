@@ -257,11 +257,8 @@ class ParamNode(Node):
             self.report_graph(name, f'a publisher of {name} offers a QoS this subscription '
                               f'cannot take ({qos_policy_name_from_kind(info.last_policy_kind)}'
                               f'; {info.total_count} so far): nothing it sends is received')
-
-        def kind(info):
-            self.report_graph(name, f'a publisher of {name} has another message type '
-                              f'({info.total_count} so far): nothing it sends is received')
-        return SubscriptionEventCallbacks(incompatible_qos=qos, incompatible_type=kind)
+        # (another message type: check_publisher_types, from the graph)
+        return SubscriptionEventCallbacks(incompatible_qos=qos)
 
     def report_graph(self, topic: str, why: str):
         """

@@ -245,6 +245,28 @@ class Session:
         res = self.call(self.mon.start_client, Trigger.Request(), timeout, 'start')
         return res.success, res.message
 
+    def trigger(self, service: str, timeout=10.0):
+        """Call the std_srvs/Trigger service ``service`` once; return (success, message)."""
+        client = self.mon.create_client(Trigger, service)
+        try:
+            res = self.call(client, Trigger.Request(), timeout, service)
+        finally:
+            self.mon.destroy_client(client)
+        return res.success, res.message
+
+    def trigger_until_done(self, service: str, timeout=10.0, again='cannot reset'):
+        """
+        Call a Trigger service, again every 0.2 s while it refuses with ``again...``.
+
+        Bounded by ``timeout``; returns (success, message) of the last answer.
+        """
+        deadline = time.monotonic() + timeout
+        ok, msg = self.trigger(service)
+        while not ok and msg.startswith(again) and time.monotonic() < deadline:
+            self.spin_for(0.2)
+            ok, msg = self.trigger(service)
+        return ok, msg
+
     def hold(self, flag: bool, timeout=10.0):
         """Call /trajectory_planner/hold."""
         res = self.call(self.mon.hold_client, SetBool.Request(data=bool(flag)), timeout, 'hold')
