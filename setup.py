@@ -9,7 +9,7 @@ package_name = 'rrr_redundancy'
 data_files = [
     ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
     ('share/' + package_name, ['package.xml']),
-    ('share/' + package_name + '/config', sorted(glob('config/*.yaml'))),
+    ('share/' + package_name + '/config', sorted(glob('config/*.yaml') + glob('config/*.xml'))),
     ('share/' + package_name + '/config/ros2_control', sorted(glob('config/ros2_control/*'))),
     ('share/' + package_name + '/config/security', sorted(glob('config/security/*'))),
 ]

@@ -11,6 +11,10 @@ import os
 
 import pytest
 
+from rrr_redundancy.nodes.dds_profile import use_suite_profile
+
+use_suite_profile()     # this process's participants as the nodes': before any rclpy.init
+
 
 def _require_ros_env():
     if not os.environ.get('ROS_DOMAIN_ID'):

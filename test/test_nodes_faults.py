@@ -193,6 +193,7 @@ def test_mock_driver_killed_mid_trajectory(suite):
     # the turns of the angles: theta_1 is past pi here, the IK of the pose is not)
     mech = Mechanism.from_yaml(config_file('mechanism.yaml'))
     pose = mech.forward_kinematics(held[:3], held[3], guess=session.mon.rec.measured[-1][1:])
+    session.wait_left_graph('mock_driver')
     group.start('mock_driver', {**_mock_params(), 'initial_pose': [float(v) for v in pose],
                                 'initial_delta': float(held[3]),
                                 'initial_theta': [float(v) for v in held[:3]]})
@@ -352,6 +353,7 @@ def test_manager_restarted_mid_run(suite):
     session.spin_until(lambda: 'no /redundancy_manager/state' in session.diagnostics(
         'trajectory_planner').get('_message', ''), 3.0, 'the planner to hold without it')
     session.spin_until(lambda: session.mon.planner_state in stopped, 3.0, 'the planner held')
+    session.wait_left_graph('redundancy_manager')
     group.start('redundancy_manager', {'strategy': 'discrete', **MANAGER})
     session.spin_until(lambda: 'started during a run' in _manager(session), 20.0,
                        'the new manager to refuse to take over silently')

@@ -83,3 +83,29 @@ def test_node_processes_finds_only_this_domains_nodes():
         for p in (here, other):
             p.kill()
             p.wait(10.0)
+
+
+def test_a_killed_node_leaves_the_graph_within_the_suites_lease(ros_context, tmp_path):
+    # Fast DDS forgets a participant that vanished without a goodbye when its lease ends:
+    # 20 s by default, 3 s in the suite's profile (config/fastdds_profile.xml). Meanwhile a
+    # node restarted in its place could stay deaf (docs/reliability.md)
+    import rclpy
+    from rrr_redundancy.testing.processes import ProcessGroup
+    node = rclpy.create_node('lease_watch', context=ros_context)
+    group = ProcessGroup(log_dir=str(tmp_path))
+    try:
+        proc = group.start('trajectory_planner')
+        deadline = time.monotonic() + 20.0
+        while not node.count_publishers('/planned_path') and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert node.count_publishers('/planned_path') == 1, 'the planner never appeared'
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(10.0)
+        t0 = time.monotonic()
+        while node.count_publishers('/planned_path') and time.monotonic() - t0 < 15.0:
+            time.sleep(0.05)
+        gone = time.monotonic() - t0
+    finally:
+        group.stop()
+        node.destroy_node()
+    assert gone < 6.0, f'the killed planner stayed in the graph for {gone:.1f} s'

@@ -27,6 +27,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_policy_name_from_kin
                        ReliabilityPolicy)
 from rclpy.signals import SignalHandlerOptions
 
+from .dds_profile import use_suite_profile
 from .params_file import check_params_files
 from ..runtime.messages import status
 from ..runtime.publishers import Endpoint, fully_qualified, UNKNOWN_NODE
@@ -409,6 +410,7 @@ def run(node_factory, args=None):
     try:
         events = executor_kind() == 'events'
         check_params_files(sys.argv if args is None else args)
+        use_suite_profile()                     # before the first participant exists
         # the EventsExecutor does not wake on rclpy's signal handling: spin_nodes has its own
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO if events
                    else SignalHandlerOptions.ALL)

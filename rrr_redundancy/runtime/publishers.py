@@ -10,8 +10,9 @@ qualified name:
 * no publisher, or endpoints of one node only: sound. The one node becomes the topic's
   owner. Several endpoints of one node name are one publisher: a process killed without
   leaving the graph (SIGKILL, a power cut) keeps its endpoints there until its
-  participant's lease ends (20 s by default in Fast DDS), so a restarted node is seen twice
-  meanwhile (:attr:`SinglePublisher.duplicates` counts them; the diagnostics show it);
+  participant's lease ends (3 s in the suite's profile, ``config/fastdds_profile.xml``; 20 s
+  by Fast DDS's default), so a restarted node is seen twice meanwhile
+  (:attr:`SinglePublisher.duplicates` counts them; the diagnostics show it);
 * endpoints of two or more nodes: a fault, naming every node but the owner (all of them
   when the owner is gone), with the message types they publish, whatever the type: a
   publisher of another type on the name is a stray too, though DDS never delivers it;

@@ -180,6 +180,18 @@ class Session:
                 self.check()
         return True
 
+    def wait_left_graph(self, node: str, timeout: float = 10.0):
+        """
+        Spin until no node named ``node`` is in the ROS graph (a killed node's participant).
+
+        Restart a node killed without leaving the graph (SIGKILL) only after this, as a
+        supervisor would with a respawn delay of the lease (3 s, config/fastdds_profile.xml):
+        a node restarted while the others still hold the dead participant may receive nothing
+        from them, for as long as it runs (docs/nodes.md, "A node killed and restarted").
+        """
+        self.spin_until(lambda: node not in self.mon.get_node_names(), timeout,
+                        f'the killed {node} to leave the graph')
+
     def spin_for(self, seconds: float):
         """Spin for a while."""
         deadline = time.monotonic() + seconds

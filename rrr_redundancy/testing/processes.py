@@ -20,6 +20,7 @@ import tempfile
 import time
 from typing import Dict, List, Optional
 
+from ..nodes.dds_profile import use_suite_profile
 from ..nodes.params_file import NODE_NAMES
 
 SHM = Path('/dev/shm')
@@ -134,8 +135,10 @@ def local_ros_environment(log_prefix: str, domain_id: Optional[int] = None):
     Set the environment of a local ROS session unless already set (os.environ).
 
     LOCALHOST discovery, ``domain_id`` (or a random domain 1..101 when ROS_DOMAIN_ID is
-    unset), and a fresh ROS_LOG_DIR named after ``log_prefix``.
+    unset), a fresh ROS_LOG_DIR named after ``log_prefix``, and the suite's Fast DDS
+    profile (:func:`rrr_redundancy.nodes.dds_profile.use_suite_profile`).
     """
+    use_suite_profile()
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     if domain_id is not None:
         os.environ['ROS_DOMAIN_ID'] = str(domain_id)
