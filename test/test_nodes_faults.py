@@ -160,8 +160,13 @@ def test_no_run_starts_before_kinematics_subscribes(ros_context, tmp_path):
         assert _manager(session).startswith('waiting_for_kinematics'), _manager(session)
         assert session.mon.planner_state == 'waiting_at_vertex 0', group.tail(15)
         group.start('kinematics', {})
-        session.spin_until(lambda: session.mon.planner_state == 'done', 30.0,
-                           'the run, once kinematics is there')
+        try:
+            session.spin_until(lambda: session.mon.planner_state == 'done', 30.0,
+                               'the run, once kinematics is there')
+        except TimeoutError as exc:       # (seen once in CI: delta not settled at vertex 1)
+            raise AssertionError(f'{exc}\nkinematics {session.diagnostics("kinematics")}\n'
+                                 f'mock {session.diagnostics("mock_driver")}\n'
+                                 f'{group.tail(25)}') from None
         assert not _manager(session).startswith('fault'), _manager(session)
         assert 'the start waits: nothing subscribes to /task_trajectory' in group.tail(200)
     finally:
