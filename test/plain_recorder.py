@@ -11,8 +11,6 @@ message as received (CDR, stamped with the receipt time) into one MCAP file with
 SIGINT or SIGTERM finishes the file. No parameter snapshot: like ``ros2 bag record``.
 """
 
-import importlib
-import signal
 import sys
 
 from mcap.writer import Writer
@@ -21,6 +19,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.typesys import get_typestore, Stores
 from rrr_redundancy.recording import TOPICS
+from tool_process import message_class, spin_until_signalled
 
 
 def main(path):
@@ -42,8 +41,7 @@ def main(path):
         return cb
 
     for t in TOPICS:
-        pkg, _, name = t.msgtype.rpartition('/')
-        cls = getattr(importlib.import_module(pkg.replace('/', '.')), name)
+        cls = message_class(t.msgtype)
         text, _ = store.generate_msgdef(t.msgtype, ros_version=2)
         schema = writer.register_schema(t.msgtype, 'ros2msg', text.encode())
         channel = writer.register_channel(t.name, 'cdr', schema)
@@ -52,13 +50,8 @@ def main(path):
                          durability=DurabilityPolicy.TRANSIENT_LOCAL if t.latched
                          else DurabilityPolicy.VOLATILE)
         node.create_subscription(cls, t.name, record(channel, t.name), qos, raw=True)
-    stop = []
-    signal.signal(signal.SIGINT, lambda *a: stop.append(1))
-    signal.signal(signal.SIGTERM, lambda *a: stop.append(1))
-    print('ready', flush=True)
     try:
-        while not stop:
-            rclpy.spin_once(node, timeout_sec=0.1)
+        spin_until_signalled(node)
     finally:
         writer.finish()
         out.close()

@@ -9,12 +9,11 @@ A stray publisher for the node tests, as its own process: a topic, a type, a QoS
 """
 
 import argparse
-import importlib
-import signal
 import sys
 
 import rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from tool_process import message_class, spin_until_signalled
 
 
 def main(argv):
@@ -25,8 +24,7 @@ def main(argv):
     parser.add_argument('--rate', type=float, default=10.0)
     parser.add_argument('--name', default='stray_publisher')
     args = parser.parse_args(argv)
-    pkg, _, name = args.type.rpartition('/')
-    cls = getattr(importlib.import_module(pkg.replace('/', '.')), name)
+    cls = message_class(args.type)
     rclpy.init()
     node = rclpy.create_node(args.name)
     qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -34,13 +32,8 @@ def main(argv):
                      else ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
     pub = node.create_publisher(cls, args.topic, qos)
     node.create_timer(1.0 / args.rate, lambda: pub.publish(cls()))
-    stop = []
-    signal.signal(signal.SIGINT, lambda *a: stop.append(1))
-    signal.signal(signal.SIGTERM, lambda *a: stop.append(1))
-    print('ready', flush=True)
     try:
-        while not stop:
-            rclpy.spin_once(node, timeout_sec=0.1)
+        spin_until_signalled(node)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

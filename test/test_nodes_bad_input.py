@@ -10,6 +10,7 @@ the bad one. At the end every actuator sample in effect is the inverse kinematic
 valid pose: nothing injected got through.
 """
 
+import contextlib
 import math
 
 from conftest import BROADCASTER, close_session, make_session
@@ -67,30 +68,58 @@ class Feeder:
         from rrr_redundancy.runtime.messages import trajectory_bytes
         self.pub.publish(trajectory_bytes(TASK, *self.samples()))
 
+    def close(self):
+        """Stop publishing."""
+        self.node.destroy_timer(self.timer)
+        self.node.destroy_publisher(self.pub)
+
+
+@contextlib.contextmanager
+def kinematics_rig(ros_context, group, name, kinematics=None, mock=None, feeder=Feeder,
+                   **monitor_options):
+    """
+    Run the mock driver at the start pose and kinematics, with this process as the manager.
+
+    ``feeder(monitor, start)`` publishes the valid task stream (:class:`Feeder`);
+    ``kinematics`` and ``mock`` add the nodes' parameters, ``monitor_options`` the monitor's
+    (which records the commands). Yields (session, feeder, the messages on
+    /kinematics/fault) once kinematics has sent three actuator trajectories of the stream.
+    """
+    from std_msgs.msg import String
+
+    from rrr_redundancy.nodes.common import FAULT_QOS
+    start, _ = _start_pose()
+    session = make_session(ros_context, group, name=name, record_commands=True,
+                           **monitor_options)
+    faults = []
+    session.mon.create_subscription(String, '/kinematics/fault',
+                                    lambda m: faults.append(m.data), FAULT_QOS)
+    feed = feeder(session.mon, start)
+    try:
+        group.start('mock_driver', {'initial_pose': list(start), **BROADCASTER, **(mock or {})})
+        group.start('kinematics', kinematics or {})
+        session.mon.recording = True
+        session.spin_until(lambda: len(session.mon.rec.arrivals.get('actuator', [])) >= 3,
+                           30.0, 'actuator trajectories from the valid stream')
+        yield session, feed, faults
+    finally:
+        feed.close()
+        close_session(session)
+
 
 @pytest.fixture(scope='module')
 def rig(ros_context, process_group):
-    """Start kinematics and the mock driver; yield (session, feeder, diagnostics list)."""
+    """Yield (session, feeder, diagnostics list) of :func:`kinematics_rig`."""
     from diagnostic_msgs.msg import DiagnosticArray
-    start, _ = _start_pose()
-    g = process_group
-    g.start('mock_driver', {'initial_pose': list(start), **BROADCASTER})
-    g.start('kinematics', {'det_hard': DET_HARD})
-    session = make_session(ros_context, g, name='bad_input_monitor', record_measured=False,
-                           record_commands=True)
-    diags = []
-    session.mon.create_subscription(
-        DiagnosticArray, '/diagnostics',
-        lambda m: diags.extend((s.name, s.level, s.message) for s in m.status
-                               if s.name == 'kinematics'), 100)
-    feeder = Feeder(session.mon, start)
-    session.mon.recording = True
-    try:
-        session.spin_until(lambda: len(session.mon.rec.arrivals.get('actuator', [])) >= 3,
-                           30.0, 'actuator trajectories from the valid stream')
+    with kinematics_rig(ros_context, process_group, 'bad_input_monitor',
+                        kinematics={'det_hard': DET_HARD}, record_measured=False) as (
+                            session, feeder, _):
+        diags = []
+        session.mon.create_subscription(
+            DiagnosticArray, '/diagnostics',
+            lambda m: diags.extend((s.name, s.level, s.message) for s in m.status
+                                   if s.name == 'kinematics'), 100)
         yield session, feeder, diags
-    finally:
-        close_session(session)
 
 
 def _with(feeder, change, names=TASK, cut=None):

@@ -16,10 +16,9 @@ import re
 import threading
 import time
 
-from conftest import BROADCASTER, close_session, make_session
 import numpy as np
 import pytest
-from test_nodes_bad_input import _start_pose, Feeder
+from test_nodes_bad_input import Feeder, kinematics_rig
 
 MS = 1_000_000
 SIM = {'use_sim_time': True}
@@ -56,41 +55,28 @@ class SimClock:
 
 
 class SimFeeder(Feeder):
-    """The manager's valid stream, stamped on the simulated clock."""
+    """The manager's valid stream, stamped on its own simulated clock (:class:`SimClock`)."""
 
-    def __init__(self, node, pose, clock):
-        self.clock = clock
+    def __init__(self, node, pose):
+        self.clock = SimClock(node)
         super().__init__(node, pose)
 
     def samples(self, n=200):
         t = (self.clock.now_ns() + 40 * MS) // MS * MS + MS * np.arange(n, dtype=np.int64)
         return t, np.tile([*self.pose, 0.0], (n, 1))
 
+    def close(self):
+        """Stop publishing, and stop the clock."""
+        super().close()
+        self.clock.close()
+
 
 @pytest.fixture(scope='module')
 def rig(ros_context, process_group):
     """Start kinematics and the mock on sim time; yield (session, faults, clock)."""
-    from std_msgs.msg import String
-
-    from rrr_redundancy.nodes.common import FAULT_QOS
-    start, _ = _start_pose()
-    session = make_session(ros_context, process_group, name='clock_monitor',
-                           record_commands=True)
-    clock = SimClock(session.mon)
-    process_group.start('mock_driver', {'initial_pose': list(start), **BROADCASTER, **SIM})
-    process_group.start('kinematics', SIM)
-    faults = []
-    session.mon.create_subscription(String, '/kinematics/fault',
-                                    lambda m: faults.append(m.data), FAULT_QOS)
-    SimFeeder(session.mon, start, clock)
-    session.mon.recording = True
-    try:
-        session.spin_until(lambda: len(session.mon.rec.arrivals.get('actuator', [])) >= 3,
-                           30.0, 'actuator trajectories from the valid stream')
-        yield session, faults, clock
-    finally:
-        clock.close()
-        close_session(session)
+    with kinematics_rig(ros_context, process_group, 'clock_monitor', kinematics=SIM,
+                        mock=SIM, feeder=SimFeeder) as (session, feeder, faults):
+        yield session, faults, feeder.clock
 
 
 def _fault(session, faults, pattern):

@@ -15,9 +15,8 @@ from pathlib import Path
 import subprocess
 import sys
 
-from conftest import BROADCASTER, close_session, make_session
 import pytest
-from test_nodes_bad_input import _start_pose, Feeder
+from test_nodes_bad_input import kinematics_rig
 
 HERE = Path(__file__).resolve().parent
 
@@ -25,19 +24,8 @@ HERE = Path(__file__).resolve().parent
 @pytest.fixture(scope='module')
 def rig(ros_context, process_group):
     """Start kinematics and the mock driver; yield the session with the valid stream."""
-    start, _ = _start_pose()
-    process_group.start('mock_driver', {'initial_pose': list(start), **BROADCASTER})
-    process_group.start('kinematics', {})
-    session = make_session(ros_context, process_group, name='odd_publishers_monitor',
-                           record_commands=True)
-    Feeder(session.mon, start)
-    session.mon.recording = True
-    try:
-        session.spin_until(lambda: len(session.mon.rec.arrivals.get('actuator', [])) >= 3,
-                           30.0, 'actuator trajectories from the valid stream')
+    with kinematics_rig(ros_context, process_group, 'odd_publishers_monitor') as (session, _, _):
         yield session, process_group
-    finally:
-        close_session(session)
 
 
 def _stray(group, *args):

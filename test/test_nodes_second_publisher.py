@@ -13,10 +13,9 @@ through again. Every wait is on an event, bounded.
 
 import signal
 
-from conftest import BROADCASTER, close_session, make_session
 import numpy as np
 import pytest
-from test_nodes_bad_input import _start_pose, Feeder
+from test_nodes_bad_input import kinematics_rig
 
 STRAY = 'stray_planner'
 
@@ -24,25 +23,9 @@ STRAY = 'stray_planner'
 @pytest.fixture(scope='module')
 def rig(ros_context, process_group):
     """Start kinematics and the mock driver; yield (session, faults on /kinematics/fault)."""
-    from std_msgs.msg import String
-
-    from rrr_redundancy.nodes.common import FAULT_QOS
-    start, _ = _start_pose()
-    process_group.start('mock_driver', {'initial_pose': list(start), **BROADCASTER})
-    process_group.start('kinematics', {})
-    session = make_session(ros_context, process_group, name='second_publisher_monitor',
-                           record_commands=True)
-    faults = []
-    session.mon.create_subscription(String, '/kinematics/fault',
-                                    lambda m: faults.append(m.data), FAULT_QOS)
-    Feeder(session.mon, start)
-    session.mon.recording = True
-    try:
-        session.spin_until(lambda: len(session.mon.rec.arrivals.get('actuator', [])) >= 3,
-                           30.0, 'actuator trajectories from the valid stream')
+    with kinematics_rig(ros_context, process_group, 'second_publisher_monitor') as (
+            session, _, faults):
         yield session, faults
-    finally:
-        close_session(session)
 
 
 def test_a_second_publisher_holds_kinematics_until_it_left(rig, process_group):
