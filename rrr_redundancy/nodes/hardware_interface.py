@@ -246,7 +246,7 @@ class HardwareInterface(ManagedParamNode):
     def publishers_fault(self) -> str:
         """Return why the publishers of /actuator_trajectory are a fault now, or ''."""
         return self.traj_publishers.check(self.publishers_of(self.traj_publishers.topic),
-                                          time.monotonic_ns())
+                                          self.steady_ns())
 
     def on_state(self, msg: bytes):
         """Take the measured positions (by hardware joint name) from the JointState's bytes."""

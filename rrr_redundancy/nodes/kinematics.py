@@ -44,7 +44,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
 import numpy as np
@@ -318,7 +317,7 @@ class Kinematics(ParamNode):
         if self.task_publishers is None:
             return ''
         why = self.task_publishers.check(self.publishers_of(self.task_publishers.topic),
-                                         time.monotonic_ns())
+                                         self.steady_ns())
         if why and not self.publisher_fault:
             self.publisher_fault = why
             self.latched(now, why)
