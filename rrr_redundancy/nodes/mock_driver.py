@@ -13,7 +13,8 @@ broadcaster at the controller_manager's default update rate) in the shapes of a 
 ``joint_state_broadcaster`` when asked: the bed's names (``joint_names``, which its JTC
 takes too), in any order and with extra joints at 0 (``broadcast_joints``), NaN velocities
 (``velocity_interface: false``) and NaN efforts; /ee_pose_measured (local FK of
-the measured positions from the previous pose), /mechanism_markers and /diagnostics, with
+the measured positions from the previous pose, computed only while something subscribes),
+/mechanism_markers and /diagnostics, with
 the count of trajectories that arrived after their first point ("late") and their lead
 times. Faults by parameters: fault_drop_commands, fault_command_delay, fault_stuck_joint, and
 of the encoders: fault_frozen_encoder, fault_nan_position, fault_missing_joint.
@@ -41,6 +42,10 @@ from ..runtime.jtc import ActiveTrajectory, to_controller_order, validate
 from ..runtime.messages import as_arrays, FRAME, joint_state_bytes, pose_bytes
 from ..runtime.mock import MeasuredPose, MockActuators, RESOLUTION
 from ..runtime.trajectory_gate import JOINT_NAMES
+
+#: how often (in updates) the driver asks whether /ee_pose_measured has a subscriber: the
+#: forward kinematics of the measured positions runs only while one does (10 Hz at 100 Hz)
+WATCH_PERIOD_UPDATES = 10
 
 
 class MockDriver(ParamNode):
@@ -148,6 +153,8 @@ class MockDriver(ParamNode):
         self.encoder = {}                      # fault -> actuator index (the feedback faults)
         self.frozen_value = None               # the reading the frozen encoder keeps
         self.tracker = MeasuredPose(self.mech, self.act.measured(), pose0)   # FK follower
+        self.updates = 0
+        self.pose_watched = False              # /ee_pose_measured has a subscriber
         self.stats_reset()
         self.js_pub = self.create_publisher(JointState, 'joint_states', STREAM_QOS)
         self.pose_pub = self.create_publisher(PoseStamped, 'ee_pose_measured', STREAM_QOS)
@@ -279,9 +286,13 @@ class MockDriver(ParamNode):
         q = self.act.measured()
         stamp = self.tick_ns if self.tick_ns is not None else now   # the update measured
         self.js_pub.publish(self.joint_state(q, stamp))
-        pose = self.tracker.update(q)
-        if pose is not None and self.pose_pub.get_subscription_count():   # people, tests
-            self.pose_pub.publish(pose_bytes(pose, stamp, self.frame_id))
+        if self.updates % WATCH_PERIOD_UPDATES == 0:    # (a graph query: not at every update)
+            self.pose_watched = self.pose_pub.get_subscription_count() > 0
+        self.updates += 1
+        if self.pose_watched:             # for people and tests: the FK only while watched
+            pose = self.tracker.update(q)
+            if pose is not None:
+                self.pose_pub.publish(pose_bytes(pose, stamp, self.frame_id))
 
     def _take_over(self, tick_ns: int):
         _, traj = self.pending.popleft()
@@ -310,9 +321,10 @@ class MockDriver(ParamNode):
         """Publish links, platform, rail and carriage, coloured by closeness to type 2."""
         if not self.marker_pub.get_subscription_count():    # nobody looks: nothing built
             return
-        self.marker_pub.publish(mechanism_markers(self.mech, self.act.measured(),
-                                                  self.tracker.pose, self.now_ns(),
-                                                  self.frame_id))
+        q = self.act.measured()
+        self.tracker.update(q)            # (followed from where it was last watched)
+        self.marker_pub.publish(mechanism_markers(self.mech, q, self.tracker.pose,
+                                                  self.now_ns(), self.frame_id))
 
     def publish_diagnostics(self):
         """Publish the driver's diagnostics."""
