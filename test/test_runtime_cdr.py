@@ -145,3 +145,19 @@ def test_joint_state_of_a_message_and_of_its_bytes_agree():
     assert np.array_equal(a.position, b.position, equal_nan=True)
     assert joint_values(b, ('delta',)) == {'delta': (0.01, 0.5)}
     assert joint_values(b, ('theta_2',)) is None
+
+
+def test_joint_states_of_other_names_after_a_stream_are_read_as_theirs():
+    # the decoder reuses the names of the last message when its name bytes are the same
+    a = encode_joint_state(STAMP, '', ['arm_a', 'arm_b'], [1.0, 2.0])
+    b = encode_joint_state(STAMP, '', ['arm_a', 'arm_c'], [3.0, 4.0])   # same lengths
+    c = encode_joint_state(STAMP, '', ['arm_a'], [5.0])
+    for data, names, pos in ((a, ('arm_a', 'arm_b'), (1.0, 2.0)), (a, ('arm_a', 'arm_b'),
+                             (1.0, 2.0)), (b, ('arm_a', 'arm_c'), (3.0, 4.0)),
+                             (c, ('arm_a',), (5.0,)), (a, ('arm_a', 'arm_b'), (1.0, 2.0))):
+        js = decode_joint_state(data)
+        assert (js.name, js.position) == (names, pos)
+    decode_joint_state(a)
+    for cut in (30, 40, len(a) - 1):                   # the same names, cut short: refused
+        with pytest.raises(ValueError):
+            decode_joint_state(a[:cut])

@@ -90,3 +90,16 @@ def test_after_ros_time_went_back_velocities_are_derived_from_the_new_stamps():
     assert np.isnan(reader.read(_msg([0.14, 0.2, 0.3, 0.04], nan, back), 0).velocity).all()
     r = reader.read(_msg([0.15, 0.2, 0.3, 0.04], nan, back + 20 * MS), 0)
     np.testing.assert_allclose(r.velocity, [0.5, 0.0, 0.0, 0.0])
+
+
+def test_a_broadcaster_that_changes_its_order_is_read_by_name_each_time():
+    reader = JointReader(BED)
+    q = [0.1, 0.2, 0.3, 0.04]
+    first = reader.read(_msg(q, stamp_ns=10 * MS), 0)
+    names = tuple(reversed(BED))
+    other = reader.read(decode_joint_state(joint_state_bytes(names, q[::-1], None,
+                                                             20 * MS)), 0)
+    np.testing.assert_array_equal(first.position, q)
+    np.testing.assert_array_equal(other.position, q)
+    with pytest.raises(ValueError, match="joint 'carriage' is not in /joint_states"):
+        reader.read(decode_joint_state(joint_state_bytes(BED[:3], q[:3], None, 30 * MS)), 0)

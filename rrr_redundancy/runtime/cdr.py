@@ -368,6 +368,10 @@ def _read_doubles(r: _Reader, what: str) -> Tuple[float, ...]:
     return r.unpack(f'{n}d', 8 * n, 8, what) if n else ()
 
 
+#: the bytes of the names of the last JointState decoded, and the names they hold
+_last_names: Tuple[bytes, Tuple[str, ...]] = (b'', ())
+
+
 def decode_joint_state(data: bytes) -> JointStateArrays:
     """
     Return the :class:`JointStateArrays` of a serialized sensor_msgs/JointState.
@@ -382,6 +386,12 @@ def decode_joint_state(data: bytes) -> JointStateArrays:
     m = r.u32('name')
     if m > (len(r.data) - r.o) // 5:               # each name: its length and a NUL
         raise ValueError(f'name has {m} entries for {len(r.data) - r.o} bytes')
-    names = tuple(r.string(f'name[{i}]') for i in range(m))
+    global _last_names
+    start, (block, names) = r.o, _last_names   # (one read: another thread may replace it)
+    if m == len(names) and block and r.data[start:start + len(block)] == block:
+        r.o += len(block)                           # a stream's names: the same every time
+    else:
+        names = tuple(r.string(f'name[{i}]') for i in range(m))
+        _last_names = (bytes(r.data[start:r.o]), names)
     return JointStateArrays(sec * NS + nsec, frame, names, _read_doubles(r, 'position'),
                             _read_doubles(r, 'velocity'), _read_doubles(r, 'effort'))

@@ -64,27 +64,33 @@ class FeedbackCheck:
     Judge each measurement against the command in effect; return why it is implausible.
 
     ``limits``: :class:`FeedbackLimits`; ``names``: the four joints' names for the reasons.
+    It runs at every /joint_states message, so it works on plain floats: numpy's cost per
+    call on arrays of four is several times the arithmetic.
     """
 
     def __init__(self, limits: FeedbackLimits = FeedbackLimits(),
                  names: Sequence[str] = JOINT_NAMES):
         self.limits = limits
         self.names = tuple(names)
-        self.tracking = np.asarray(limits.tracking)
-        self.motion = np.asarray(limits.frozen_motion)
+        self.tracking = limits.tracking
+        self.motion = limits.frozen_motion
         self.frozen_ns = int(limits.frozen_time * 1e9)
-        self.worst = np.zeros(4)      # the largest |error| / tracking since the last clear
         self.clear()
 
     def clear(self):
         """Forget the readings (after a fault is cleared, or when nothing is commanded)."""
         self.last_ns: Optional[int] = None
-        self.value = np.full(4, math.nan)         # each joint's reading since ...
-        self.since = np.zeros(4, dtype=np.int64)  # ... this stamp (ns)
-        self.count = np.zeros(4, dtype=np.int64)  # ... over this many readings
-        self.cmd_lo = np.full(4, math.inf)        # its command's range meanwhile
-        self.cmd_hi = np.full(4, -math.inf)
-        self.worst = np.zeros(4)
+        self.value = [math.nan] * 4     # each joint's reading since ...
+        self.since = [0] * 4            # ... this stamp (ns)
+        self.count = [0] * 4            # ... over this many readings
+        self.cmd_lo = [math.inf] * 4    # its command's range meanwhile
+        self.cmd_hi = [-math.inf] * 4
+        self._worst = [0.0] * 4         # the largest |error| / tracking since the last clear
+
+    @property
+    def worst(self) -> np.ndarray:
+        """(4,): the largest |measured - commanded| / tracking of each joint since clear."""
+        return np.array(self._worst)
 
     def check(self, stamp_ns: int, measured, commanded) -> Optional[str]:
         """
@@ -95,43 +101,54 @@ class FeedbackCheck:
         per reading: each joint keeps how long its reading has been unchanged and how far
         its command moved meanwhile.
         """
-        q = np.asarray(measured, dtype=float).reshape(4)
-        bad = ~np.isfinite(q)
-        if bad.any():
-            j = int(np.flatnonzero(bad)[0])
-            return f'joint {self.names[j]!r} position is {q[j]}'
+        q = [float(v) for v in measured]
+        if len(q) != 4:
+            raise ValueError(f'measured has {len(q)} positions, not 4')
+        for j in range(4):
+            if not math.isfinite(q[j]):
+                return f'joint {self.names[j]!r} position is {q[j]}'
         if commanded is None:
             self.clear()
             return None
-        c = np.asarray(commanded, dtype=float).reshape(4)
+        c = [float(v) for v in commanded]
+        if len(c) != 4:
+            raise ValueError(f'commanded has {len(c)} positions, not 4')
         if self.last_ns is None or stamp_ns > self.last_ns:   # (an older one: no history)
             self.last_ns = int(stamp_ns)
-            new = q != self.value
-            self.value = np.where(new, q, self.value)
-            self.since = np.where(new, int(stamp_ns), self.since)
-            self.count = np.where(new, 1, self.count + 1)
-            self.cmd_lo = np.where(new, c, np.minimum(self.cmd_lo, c))
-            self.cmd_hi = np.where(new, c, np.maximum(self.cmd_hi, c))
-        moved = self.cmd_hi - self.cmd_lo
-        span_ns = self.last_ns - self.since
-        # a reading unchanged while its command moved: a frozen encoder, or a stuck actuator
-        still = (moved > self.motion) & (self.count > 1)
-        err = np.abs(q - c)
-        ratio = err / self.tracking
-        self.worst = np.maximum(self.worst, ratio)
-        if (ratio > 1.0).any():
-            j = int(np.argmax(ratio))
-            u = _UNITS[j]
-            why = (f'tracking error of {self.names[j]} {err[j]:.6g} {u} > '
+            for j in range(4):
+                if q[j] != self.value[j]:       # a new reading: its history starts here
+                    self.value[j], self.since[j], self.count[j] = q[j], self.last_ns, 1
+                    self.cmd_lo[j] = self.cmd_hi[j] = c[j]
+                else:
+                    self.count[j] += 1
+                    self.cmd_lo[j] = min(self.cmd_lo[j], c[j])
+                    self.cmd_hi[j] = max(self.cmd_hi[j], c[j])
+        worst_j, worst, frozen_j = -1, 1.0, -1
+        for j in range(4):
+            ratio = abs(q[j] - c[j]) / self.tracking[j]
+            if ratio > self._worst[j]:
+                self._worst[j] = ratio
+            if ratio > worst:
+                worst_j, worst = j, ratio
+            if frozen_j < 0 and self._still(j) and \
+                    self.last_ns - self.since[j] >= self.frozen_ns:
+                frozen_j = j
+        if worst_j >= 0:
+            j, u = worst_j, _UNITS[worst_j]
+            why = (f'tracking error of {self.names[j]} {abs(q[j] - c[j]):.6g} {u} > '
                    f'{self.tracking[j]:g} {u} (measured {q[j]:.6g}, commanded {c[j]:.6g})')
-            return self._still(j, q, moved, span_ns) + '; ' + why if still[j] else why
-        frozen = still & (span_ns >= self.frozen_ns)
-        if frozen.any():
-            return self._still(int(np.flatnonzero(frozen)[0]), q, moved, span_ns)
+            return self._why_still(j, q[j]) + '; ' + why if self._still(j) else why
+        if frozen_j >= 0:
+            return self._why_still(frozen_j, q[frozen_j])
         return None
 
-    def _still(self, j: int, q, moved, span_ns) -> str:
+    def _still(self, j: int) -> bool:
+        """Whether joint ``j``'s reading stayed while its command moved beyond the limit."""
+        return self.cmd_hi[j] - self.cmd_lo[j] > self.motion[j] and self.count[j] > 1
+
+    def _why_still(self, j: int, reading: float) -> str:
         u = _UNITS[j]
-        return (f'{self.names[j]} reads {q[j]:.6g} {u} unchanged for {span_ns[j] * 1e-9:.3f} s '
-                f'while its command moved {moved[j]:.6g} {u} (a frozen encoder or a stuck '
+        return (f'{self.names[j]} reads {reading:.6g} {u} unchanged for '
+                f'{(self.last_ns - self.since[j]) * 1e-9:.3f} s while its command moved '
+                f'{self.cmd_hi[j] - self.cmd_lo[j]:.6g} {u} (a frozen encoder or a stuck '
                 f'actuator)')

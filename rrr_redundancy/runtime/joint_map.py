@@ -66,45 +66,59 @@ class JointReader:
         self.min_span_ns = int(min_span * 1e9)
         self.last: Optional[JointReading] = None
         self.history: collections.deque = collections.deque(maxlen=4096)   # (stamp, pos)
+        self._names_seen: Optional[tuple] = None     # the last message's names, and ...
+        self._where_seen: tuple = ()                 # ... the four joints' places in them
 
     def read(self, msg, now_ns: int) -> JointReading:
         """
         Return the reading of ``msg`` (a JointState or its JointStateArrays).
 
         ``now_ns``: the receipt time, used as the stamp when the message's is zero. Raises
-        ValueError naming the joint for a missing joint or a non-finite position.
+        ValueError naming the joint for a missing joint or a non-finite position. Plain
+        floats until the result: it runs at every /joint_states message of three nodes.
         """
-        names = list(msg.name)
-        pos = np.empty(4)
-        vel = np.full(4, math.nan)
-        for k, name in enumerate(self.names):
-            try:
-                i = names.index(name)
-            except ValueError:
-                raise ValueError(f'joint {name!r} is not in /joint_states (names {names})') \
-                    from None
-            p = float(msg.position[i]) if i < len(msg.position) else math.nan
+        where = self._where(msg.name)
+        n_pos, n_vel = len(msg.position), len(msg.velocity)
+        pos, vel = [0.0] * 4, [math.nan] * 4
+        for k, i in enumerate(where):
+            p = float(msg.position[i]) if i < n_pos else math.nan
             if not math.isfinite(p):
-                raise ValueError(f'joint {name!r} position is {p}')
+                raise ValueError(f'joint {self.names[k]!r} position is {p}')
             pos[k] = p
-            if i < len(msg.velocity):
+            if i < n_vel:
                 vel[k] = float(msg.velocity[i])
         stamp = _stamp_ns(msg) or int(now_ns)
-        derived = ~np.isfinite(vel)
+        derived = [not math.isfinite(v) for v in vel]
         hist = self.history
         if hist and stamp < hist[-1][0]:
             hist.clear()                   # ROS time went back (a jump): derive from here on
         while len(hist) > 1 and stamp - hist[1][0] >= self.min_span_ns:
             hist.popleft()                 # keep the newest reading at least min_span back
-        if derived.any():
-            est = np.full(4, math.nan)
-            if hist and stamp - hist[0][0] >= self.min_span_ns:
-                est = (pos - hist[0][1]) / ((stamp - hist[0][0]) * 1e-9)
-            vel = np.where(derived, est, vel)
+        if any(derived):
+            old_ns, old = hist[0] if hist else (stamp, pos)
+            span = (stamp - old_ns) * 1e-9
+            for k in range(4):
+                if derived[k]:
+                    vel[k] = (pos[k] - old[k]) / span if stamp - old_ns >= self.min_span_ns \
+                        else math.nan
         if not hist or stamp > hist[-1][0]:
             hist.append((stamp, pos))
-        self.last = JointReading(stamp, pos, vel, derived)
+        self.last = JointReading(stamp, np.array(pos), np.array(vel), np.array(derived))
         return self.last
+
+    def _where(self, names) -> tuple:
+        """Return the index in ``names`` of each of the four joints (cached by ``names``)."""
+        names = tuple(names)
+        if names != self._names_seen:
+            where = []
+            for name in self.names:
+                try:
+                    where.append(names.index(name))
+                except ValueError:
+                    raise ValueError(f'joint {name!r} is not in /joint_states (names '
+                                     f'{list(names)})') from None
+            self._names_seen, self._where_seen = names, tuple(where)
+        return self._where_seen
 
 
 def _stamp_ns(msg) -> int:
