@@ -121,3 +121,30 @@ def test_a_smooth_stop_keeps_delta_within_its_acceleration_limit():
     a = np.diff(qs[:, 3], 2) / 1e-6
     assert np.max(np.abs(a)) <= A_MAX[3] * 1.01
     assert qs[-1, 3] == qs[-2, 3]                    # at rest
+
+
+def test_a_fresh_gate_starts_where_the_robot_is_measured_in_its_turns():
+    # a kinematics node started in the middle of a run: nothing is in effect, and the robot
+    # stands with theta_1 a turn away from the IK's (-pi, pi] (multi-turn encoders)
+    pose0, delta0 = np.array([0.6, 0.35, 0.0]), 0.0
+    theta0, ok = MECH.inverse_kinematics(pose0, delta0)
+    assert ok.all()
+    robot = np.concatenate([theta0 + [2 * math.pi, 0.0, 0.0], [delta0]])
+    tt, p, d = _samples(pose0, delta0, pose0 + [0.01, 0.0, 0.0], delta0, 20, 10 ** 9)
+    wide = ((-8.0, 8.0),) * 3
+    res = TrajectoryGate(MECH, DET_HARD, wide, V_MAX, A_MAX).check(tt, p, d, held=robot)
+    assert res.ok, res.reason
+    assert abs(res.q[0, 0] - robot[0]) < 5e-3           # in the robot's turn, not 2 pi away
+    # without the measured positions the first sample is taken as the IK gives it
+    res = TrajectoryGate(MECH, DET_HARD, wide, V_MAX, A_MAX).check(tt, p, d)
+    assert res.ok and abs(res.q[0, 0] - robot[0]) > 6.0
+    # a first sample away from where the robot stands: refused, naming the joint
+    away = robot + [0.0, 0.0, 0.0, 0.002]
+    res = TrajectoryGate(MECH, DET_HARD, wide, V_MAX, A_MAX).check(tt, p, d, held=away)
+    assert not res.ok and res.reason.startswith('delta = ') and 'from the measured' in \
+        res.reason, res.reason
+    # once something is in effect, the join with it is judged, not the measurement
+    gate = TrajectoryGate(MECH, DET_HARD, wide, V_MAX, A_MAX)
+    assert gate.check(tt, p, d, held=robot).ok
+    t2, p2, d2 = _samples(p[-1], d[-1], p[-1] + [0.01, 0.0, 0.0], d[-1], 20, int(tt[-1]))
+    assert gate.check(t2, p2, d2, held=away).ok

@@ -220,7 +220,9 @@ class Kinematics(ParamNode):
                 why = f'/task_trajectory ends at {t[-1] * 1e-9:.3f} s, too soon to be sent'
         if not why:
             # every future sample is checked, the join with the trajectory in effect included
-            res = self.gate.check(t[keep], task[keep, :3], task[keep, 3])
+            # (nothing in effect yet: with where the robot is measured)
+            held = self.joints.last.position if self.joints.last is not None else None
+            res = self.gate.check(t[keep], task[keep, :3], task[keep, 3], held=held)
             if res.ok:
                 self.last = res
                 self.min_det = min(self.min_det, float(abs(res.det_a).min()))

@@ -13,7 +13,11 @@ that a replacement that does not continue what was sent is refused too.
 Velocities and accelerations are finite differences on the sample grid (second order,
 :func:`derivatives`): exact for the quadratic pieces of delta's moves, O(dt^2) otherwise.
 The angles are unwrapped against the setpoint in effect (continuous, multi-turn), so that
-the IK's (-pi, pi] range never makes a 2 pi step.
+the IK's (-pi, pi] range never makes a 2 pi step. With nothing in effect (a kinematics
+node just started, perhaps in the middle of a run), they are unwrapped against the measured
+positions, and the first sample must be within :data:`START_TOLERANCE` of them: the
+controller holds where the robot stands, and a chunk from elsewhere (or a turn away) would
+jump there.
 """
 
 from __future__ import annotations
@@ -28,6 +32,10 @@ from .timeline import Timeline
 JOINT_NAMES = ('theta_1', 'theta_2', 'theta_3', 'delta')
 #: relative tolerance of the velocity and acceleration checks (finite-difference rounding)
 RTOL = 1e-6
+#: (rad, rad, rad, m): the first sample's largest distance from the measured positions when
+#: nothing is in effect (the manager approaches a start farther away: its
+#: ``approach_start_tolerance`` is the same)
+START_TOLERANCE = (0.005, 0.005, 0.005, 0.0005)
 #: an acceleration change (m/s^2, rad/s^2) that is not the rounding of second differences
 #: (about 1e-12 on the 1 ms grid); delta's moves switch by 15 m/s^2
 ACCELERATION_CHANGE = 1e-3
@@ -88,13 +96,22 @@ class TrajectoryGate:
         self.a_max = np.asarray(a_max, dtype=float)
         self.sign: Optional[float] = None
         self.published = Timeline(4, keep_ns=keep_ns)   # actuator positions in effect
+        #: (4,) rad, m: how far a first sample may be from the measured ``held`` positions
+        self.start_tolerance = np.array(START_TOLERANCE)
 
     def reset(self):
         """Forget what was published (the next chunk is taken as it is)."""
         self.published = Timeline(4, keep_ns=self.published.keep_ns)
 
-    def check(self, t_ns, pose, delta) -> GateResult:
-        """Check and solve a chunk; on success it becomes the trajectory in effect."""
+    def check(self, t_ns, pose, delta, held=None) -> GateResult:
+        """
+        Check and solve a chunk; on success it becomes the trajectory in effect.
+
+        ``held`` (4,): the measured actuator positions (rad, m), where the controller holds
+        while nothing is in effect here (a gate just made, or reset): the chunk's first
+        sample must then be within ``start_tolerance`` of them, and the angles' turns are
+        theirs. Without it, and nothing in effect, the chunk is taken as it is.
+        """
         t_ns = np.asarray(t_ns, dtype=np.int64)
         pose = np.asarray(pose, dtype=float).reshape(-1, 3)
         delta = np.asarray(delta, dtype=float).reshape(-1)
@@ -148,9 +165,24 @@ class TrajectoryGate:
             # its last point until then (a jump after a gap is a jump, not a slow move)
             before_t = np.array([t_ns[0] - 2 * dt, t_ns[0] - dt], dtype=np.int64)
             before_q = np.repeat(before_q[-1:], 2, axis=0)
-        ref = before_q[-1, :3] if len(before_q) else theta[0]
+        fresh = not len(before_q) and held is not None
+        if fresh:
+            held = np.asarray(held, dtype=float).reshape(4)
+        ref = before_q[-1, :3] if len(before_q) else held[:3] if fresh else theta[0]
         first = ref + np.remainder(theta[0] - ref + math.pi, 2.0 * math.pi) - math.pi
         theta = np.unwrap(np.vstack([first, theta[1:]]), axis=0)
+        if fresh:
+            gap = np.abs(np.concatenate([theta[0], delta[:1]]) - held)
+            over = gap > self.start_tolerance
+            if over.any():
+                j = int(np.flatnonzero(over)[0])
+                u = 'm' if j == 3 else 'rad'
+                first_q = theta[0, j] if j < 3 else delta[0]
+                return refuse(f'{JOINT_NAMES[j]} = {first_q:.6g} {u} at {_at(t_ns, 0)} is '
+                              f'{gap[j]:.6g} {u} from the measured {held[j]:.6g} {u} (start '
+                              f'tolerance {self.start_tolerance[j]:g} {u}): nothing is in '
+                              f'effect, the controller holds where the robot stands, and this '
+                              f'would jump from there', det, ev)
         out = (theta < self.theta_limits[:, 0]) | (theta > self.theta_limits[:, 1])
         if out.any():
             i, j = (int(x[0]) for x in np.nonzero(out))
