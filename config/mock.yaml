@@ -30,6 +30,7 @@
     settle_timeout: 5.0            # s, then fault
     state_timeout: 0.5             # s, fault (and hold) when /joint_states is silent in a run
     planner_timeout: 0.5           # s, fault when /ee_trajectory is silent in a run
+    kinematics_timeout: 0.25       # s, fault when kinematics sent nothing of what was forwarded
     lead_time: 0.045               # s, a change of delta's schedule starts this long after now
 /**/kinematics:
   ros__parameters:

@@ -30,6 +30,7 @@
     settle_timeout: 5.0
     state_timeout: 0.5             # s, fault (and hold) when /joint_states is silent in a run
     planner_timeout: 0.5
+    kinematics_timeout: 0.25
 /**/kinematics:
   ros__parameters:
     det_hard: 0.002

@@ -402,3 +402,94 @@ def test_manager_stalled_at_the_start_holds_then_resumes(suite):
     assert 'no /redundancy_manager/state' in log and 'hold' in log, group.tail(20)
     assert not _manager(session).startswith('fault'), _manager(session)
     assert _audit(session) == []
+
+
+def _matched_again(session, since_ns):
+    """Wait for fresh diagnostics of kinematics and the manager that show them matched."""
+    for node in ('kinematics', 'redundancy_manager'):
+        session.mon.diagnostics.pop(node, None)
+
+    def matched():
+        k = session.diagnostics('kinematics')
+        m = session.diagnostics('redundancy_manager')
+        return k.get('actuator_subscribers', '0') != '0' and \
+            m.get('task_subscribers', '0') != '0'
+    session.spin_until(matched, 15.0, 'kinematics matched with the manager and the driver')
+
+
+@pytest.mark.parametrize('pause', [0.2, 1.0, 5.0])
+def test_kinematics_paused_mid_run(suite, pause):
+    """
+    Kinematics stops (SIGSTOP) for ``pause`` s in segment 1, then goes on (SIGCONT).
+
+    0.2 s: the controller still has the preview kinematics sent (600 ms), and the run
+    completes as if nothing happened. 1 and 5 s (5 s: beyond the 3 s lease, so the others
+    drop it from the graph meanwhile): that preview runs out and the robot stands at its
+    end; the manager faults (``kinematics_timeout``) and holds the planner. The backlog
+    kinematics finds when it goes on is old and does not join what the controller has: it
+    is refused, nothing more reaches the controller, and the robot stands still until the
+    reset, after which the run completes.
+    """
+    import os
+    import signal
+    session, group = suite
+    _start_and_wait_for(session, 'running 1')
+    pid = group.procs[group.names.index('kinematics')].pid
+    os.kill(pid, signal.SIGSTOP)
+    try:
+        session.spin_for(pause)
+    finally:
+        os.kill(pid, signal.SIGCONT)
+    rec = session.mon.rec
+    if pause < 0.5:
+        session.spin_until(lambda: session.mon.planner_state == 'done', 30.0,
+                           'the run to complete after the pause')
+        assert not _manager(session).startswith('fault'), _manager(session)
+        assert _audit(session) == []
+        return
+    # the manager faulted while kinematics was stopped, and the planner holds
+    session.spin_until(lambda: _manager(session).startswith('fault kinematics sent up to'),
+                       2.0, 'the manager fault')
+    session.spin_until(lambda: (session.mon.planner_state or '').startswith(
+        ('held 1', 'waiting_at_vertex 2')), 3.0, 'the planner held')
+    end = rec.commands.end_ns()               # what the controller has ends there
+    _matched_again(session, _now(session))
+    session.spin_for(1.0)
+    assert rec.commands.end_ns() == end, 'kinematics sent its backlog'
+    k = session.diagnostics('kinematics')
+    if pause < 3.0:              # (beyond the lease the manager dropped it: no backlog)
+        assert int(k['refused']) > 0, k           # the backlog: refused
+    assert _still(rec.positions, end + 100 * MS) <= 1e-12      # the robot stands
+    assert _manager(session).startswith('fault'), _manager(session)
+    _finish_after_reset(session, group)
+    assert _audit(session) == []
+
+
+def test_kinematics_restarted_mid_run(suite):
+    """
+    Kinematics is killed in segment 1 and restarted once it left the graph.
+
+    What it sent runs out and the robot stands at its end; the manager faults and holds the
+    planner. The new kinematics has nothing in effect: the manager forwards nothing that
+    would jump from where the controller holds (the dead one's ``~/commanded_end``), so
+    nothing reaches the controller until the reset, which approaches the held pose from
+    there; the run then completes.
+    """
+    session, group = suite
+    _start_and_wait_for(session, 'running 1')
+    group.kill('kinematics')
+    session.spin_until(lambda: _manager(session).startswith('fault kinematics sent up to'),
+                       3.0, 'the manager fault')
+    session.spin_until(lambda: (session.mon.planner_state or '').startswith(
+        ('held 1', 'waiting_at_vertex 2')), 3.0, 'the planner held')
+    rec = session.mon.rec
+    end = rec.commands.end_ns()
+    session.wait_left_graph('kinematics')
+    group.start('kinematics', {})
+    _matched_again(session, _now(session))
+    session.spin_for(1.0)
+    assert rec.commands.end_ns() == end, 'the new kinematics sent a trajectory'
+    assert _still(rec.positions, end + 100 * MS) <= 1e-12      # the robot stands
+    assert _manager(session).startswith('fault'), _manager(session)
+    _finish_after_reset(session, group)
+    assert _audit(session) == []

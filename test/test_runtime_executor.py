@@ -42,6 +42,7 @@ class Pipeline:
         self.states = []                   # (time, planner state)
         self.lag = lag_ms * MS
         self.measured = measured           # delta reading override
+        self.kinematics_sends = True       # False: kinematics stopped (nothing reaches it)
         self.now = 0
         self.ex.on_measured(0.0, 0.0, 0)
         self.ex.plan_now(0)
@@ -68,9 +69,16 @@ class Pipeline:
         self._add(self.ex.republish(self.now))
 
     def _add(self, out):
-        """Take a published task chunk; record where delta, with what it replaces, jumps."""
+        """
+        Take a published task chunk; record where delta, with what it replaces, jumps.
+
+        Kinematics sends it at once: its ``~/commanded_end`` is the chunk's last sample.
+        """
         if out is None:
             return
+        if self.kinematics_sends:
+            theta, _ = self.ex.mech.inverse_kinematics(out.pose[-1], float(out.delta[-1]))
+            self.ex.on_commanded_end([*theta, float(out.delta[-1])], int(out.t_ns[-1]))
         t, d = self.task.window(int(out.t_ns[0]) - 2 * MS, int(out.t_ns[0]))
         tt = np.concatenate([t[-2:], out.t_ns])
         dd = np.concatenate([d[-2:, 3], out.delta])
@@ -720,3 +728,51 @@ def test_a_fault_of_kinematics_feedback_faults_an_idle_manager_once(setup):
     assert not ex.reset(10 * MS)[0]
     ex.on_kinematics_fault('')
     assert ex.phase == 'fault'
+
+
+@pytest.mark.parametrize('stop_s', [0.15, 0.45])
+def test_kinematics_that_stops_sending_mid_run_is_a_fault_that_holds(setup, stop_s):
+    # kinematics stalls or dies: the last trajectory it sent runs out at the controller,
+    # and the robot stands at its end while the manager forwards on
+    mech, act, traj = setup
+    p = Pipeline(mech, act, traj, 'discrete', horizon_ns=200 * MS)
+    seen = {}
+
+    def during(pl):
+        if pl.now >= stop_s * 1e9 and pl.kinematics_sends:
+            pl.kinematics_sends = False
+            seen['end'] = pl.ex.held_ns           # where what kinematics sent ends
+        if pl.ex.phase == 'fault' and 'fault' not in seen:
+            seen['fault'] = pl.now
+    assert not p.run(limit_s=3.0, during=during)
+    assert p.ex.phase == 'fault' and p.ex.fault.startswith('kinematics sent up to'), p.ex.fault
+    # the first forwarded sample after that end, kinematics_timeout later (one tick late)
+    t_first = int(p.ex.sent.window(seen['end'] + 1, 2 ** 62)[0][0])
+    late = seen['fault'] - t_first
+    assert 250 * MS <= late <= 250 * MS + 2 * TICK, late
+    assert p.core.state_at(p.now).startswith(('held', 'waiting_at_vertex')), \
+        p.core.state_at(p.now)
+
+
+def test_kinematics_that_sends_late_but_within_what_it_sent_is_no_fault(setup):
+    # its ~/commanded_end comes 150 ms after each chunk: the controller still has the
+    # preview of the one before, so nothing ran out
+    mech, act, traj = setup
+    p = Pipeline(mech, act, traj, 'discrete', horizon_ns=400 * MS)
+    queue = []
+    p.kinematics_sends = False
+    add = p._add
+
+    def delayed(out):
+        add(out)
+        if out is not None:
+            theta, _ = mech.inverse_kinematics(out.pose[-1], float(out.delta[-1]))
+            queue.append((p.now + 150 * MS, [*theta, float(out.delta[-1])],
+                          int(out.t_ns[-1])))
+    p._add = delayed
+
+    def during(pl):
+        while queue and queue[0][0] <= pl.now:
+            _, q, end = queue.pop(0)
+            pl.ex.on_commanded_end(q, end)
+    assert p.run(during=during) and p.ex.phase == 'done', p.ex.fault

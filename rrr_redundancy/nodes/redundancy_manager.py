@@ -4,7 +4,8 @@ redundancy_manager: runs the selected strategy's plan on the planned trajectory.
 Subscribes /planned_vertices (the exact trajectory), /ee_trajectory (the planner's poses and
 motion times ahead), /trajectory_planner/state, /joint_states (measured delta, and the
 thetas for the approach moves), /kinematics/commanded_end (latched: where the controller
-holds, where an approach starts) and /kinematics/fault (latched: kinematics holds on
+holds, where an approach starts; a run faults when it falls behind what was forwarded, see
+``kinematics_timeout``) and /kinematics/fault (latched: kinematics holds on
 implausible feedback, a fault here too until /kinematics/reset clears it); publishes
 /task_trajectory (JointTrajectory ``x, y, phi, delta``: every /ee_trajectory forwarded with
 the delta of each sample, and a replacement from ``lead_time`` ahead whenever delta's
@@ -100,6 +101,10 @@ class RedundancyManager(ParamNode):
         planner_timeout = self.param('planner_timeout', 0.5, 'fault when /ee_trajectory is '
                                      'silent this long during a run (s)', 1e-3, 60.0,
                                      tighten='down')
+        kinematics_timeout = self.param(
+            'kinematics_timeout', 0.25, 'fault when what kinematics sent to the controller '
+            'ended this long before what was forwarded during a run (s): the robot stands',
+            1e-3, 60.0, tighten='down')
         lead = self.param('lead_time', 0.045, "a change of delta's schedule starts this long "
                           'after now (s)', 1e-3, 1.0, read_only=True)
         self.joints = JointReader(self.param(
@@ -125,7 +130,7 @@ class RedundancyManager(ParamNode):
         self.ex = PlanExecutor(self.mech, actuator, strategy, options, tol, vtol, count,
                                timeout, state_timeout, planner_timeout,
                                lead_ns=int(round(lead * 1e9)), clock=self.now_ns,
-                               approach=approach)
+                               approach=approach, kinematics_timeout=kinematics_timeout)
         self.task_pub = self.create_publisher(JointTrajectory, 'task_trajectory',
                                               TRAJECTORY_QOS)
         self.ex.set_linked(False, self.now_ns())        # until kinematics is matched
@@ -237,6 +242,8 @@ class RedundancyManager(ParamNode):
                 self.ex.state_timeout = float(p.value)
             elif p.name == 'planner_timeout':
                 self.ex.planner_timeout = float(p.value)
+            elif p.name == 'kinematics_timeout':
+                self.ex.kinematics_timeout = float(p.value)
             elif p.name.startswith('approach_'):
                 key = {'approach_speed': 'speed', 'approach_angular_speed': 'angular_speed',
                        'approach_min_time': 'min_time'}[p.name]

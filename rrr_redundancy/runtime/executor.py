@@ -35,13 +35,15 @@ from its start. Protocol (docs/nodes.md):
 
 Faults (``phase == 'fault'``, with the reason): a plan refused, delta not settled within
 ``settle_timeout``, no measured delta for ``state_timeout`` or no planner trajectory for
-``planner_timeout`` during a run, or the manager started while the planner was in the middle
-of a run. A fault asks to hold the planner (``want_hold``), starts and grants nothing, and
-keeps delta the same function of the samples, so the planner's hold brings pose and delta
-to rest together. It is left by a new start or by :meth:`PlanExecutor.reset` (``~/reset``):
-with the planner held in segment k, delta is moved (pose held) to the plan's value at the
-held motion time, settles, and then the planner is resumed (``want_resume``). Nothing is
-published before the first measured delta, which becomes the commanded one.
+``planner_timeout`` during a run, kinematics sending nothing of what was forwarded for
+``kinematics_timeout`` (its trajectory to the controller ran out: stopped, refusing, or
+gone), or the manager started while the planner was in the middle of a run. A fault asks
+to hold the planner (``want_hold``), starts and grants nothing, and keeps delta the same
+function of the samples, so the planner's hold brings pose and delta to rest together.
+It is left by a new start or by :meth:`PlanExecutor.reset` (``~/reset``): with the planner
+held in segment k, delta is moved (pose held) to the plan's value at the held motion time,
+settles, and then the planner is resumed (``want_resume``). Nothing is published before
+the first measured delta, which becomes the commanded one.
 """
 
 from __future__ import annotations
@@ -154,7 +156,8 @@ class PlanExecutor:
                  settle_timeout: float = 5.0, state_timeout: float = 0.5,
                  planner_timeout: float = 0.5, lead_ns: int = 45_000_000,
                  dt_ns: int = 1_000_000, clock: Optional[Callable[[], int]] = None,
-                 approach: Optional[ApproachLimits] = None):
+                 approach: Optional[ApproachLimits] = None,
+                 kinematics_timeout: float = 0.25):
         reason = check_strategy(strategy)
         if reason:
             raise ValueError(reason)
@@ -169,6 +172,8 @@ class PlanExecutor:
         self.settle_timeout = settle_timeout
         self.state_timeout = state_timeout
         self.planner_timeout = planner_timeout
+        self.kinematics_timeout = kinematics_timeout
+        self.watch_sent_from: Optional[int] = None   # forwarded samples judged from (ns)
         self.lead_ns = int(lead_ns)
         self.dt_ns = int(dt_ns)
         self.clock = clock                   # now (ns) after planning, or None
@@ -380,6 +385,7 @@ class PlanExecutor:
                         f'{self.settle_timeout:g} s at vertex {self.vertex}')
             return
         if self.phase not in ('approaching', 'planning', 'reconfiguring', 'settling', 'moving'):
+            self.watch_sent_from = None
             return
         for name, last, timeout in (('/joint_states', self.measured_ns, self.state_timeout),
                                     ('planner trajectory', self.chunk_ns, self.planner_timeout)):
@@ -387,6 +393,38 @@ class PlanExecutor:
             if age > timeout:
                 self._fault(f'no {name} for {age:.3f} s (timeout {timeout:g} s)')
                 return
+        why = self._kinematics_lapse(now_ns)
+        if why:
+            self._fault(why)
+
+    def _kinematics_lapse(self, now_ns: int) -> Optional[str]:
+        """
+        Return why kinematics no longer sends what was forwarded, else None (during a run).
+
+        Kinematics' ``~/commanded_end`` says where what it sent to the controller ends
+        (:meth:`on_commanded_end`); normally that is the preview ahead of now. A sample
+        forwarded for a time after that end which is ``kinematics_timeout`` past has not
+        reached the controller, and the robot stands at that end: kinematics stopped (a
+        stalled or killed process), refuses the trajectories, or has no controller. The
+        forwarded samples are judged from the first watchdog tick of the run on.
+        """
+        if self.watch_sent_from is None:
+            self.watch_sent_from = int(now_ns)
+        start = self.watch_sent_from
+        if self.held_ns is not None:
+            start = max(start, self.held_ns + 1)
+        due = now_ns - int(self.kinematics_timeout * 1e9)
+        if due < start:
+            return None
+        t, _ = self.sent.window(start, due + 1)
+        if not len(t):
+            return None
+        end = 'nothing yet' if self.held_ns is None else \
+            f'up to t = {self.held_ns * 1e-9:.3f} s'
+        return (f'kinematics sent {end} of what was forwarded for t = {int(t[0]) * 1e-9:.3f} '
+                f's on, {(now_ns - int(t[0])) * 1e-9:.3f} s ago (kinematics_timeout '
+                f'{self.kinematics_timeout:g} s): it stopped, refuses the trajectories or has '
+                f'no controller, and the robot stands where its trajectory ended')
 
     def on_kinematics_fault(self, reason: str):
         """
