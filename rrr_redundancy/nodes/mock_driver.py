@@ -310,7 +310,7 @@ class MockDriver(ParamNode):
             return
         s = self.jtc.sample(ticks)
         pos = np.where(s.valid[:, None], s.positions, self.command)
-        self.act.advance(self.dt, pos, np.where(s.valid[:, None], s.velocities, 0.0))
+        self.act.advance(self.dt, pos)          # (position-controlled: see advance)
         self.command = pos[-1].copy()
         v, a = s.velocities[-1], s.accelerations[-1]     # NaN: not in the trajectory
         self.command_vel = np.where(np.isfinite(v), v, 0.0)

@@ -34,7 +34,8 @@ class MockActuators:
     tick by tick, the thetas slew at ``v_max`` and delta follows a critically damped servo on
     the command (its velocity as feed-forward) within ``v_max`` and ``a_max``, so that it
     lags a slightly infeasible command by little and catches up; the tick counts as a limit
-    event.
+    event. Delta stays on the servo until it has converged onto the command (1 nm, 1 um/s),
+    and only then follows it exactly again (``on_command``).
     """
 
     def __init__(self, initial, lower, upper, v_max, a_max_delta=15.0,
@@ -48,11 +49,15 @@ class MockActuators:
         self.resolution = np.asarray(resolution, dtype=float)
         self.stuck: Optional[int] = None
         self.limit_events = 0
+        self.last_desired = self.pos.copy()    # the last position commanded
+        self.on_command = True                 # delta follows its command exactly
 
     def reset(self, q):
         """Put the actuators at ``q`` (at rest), as if they had been moved there."""
         self.pos = np.array(q, dtype=float)
         self.vel = np.zeros(4)
+        self.last_desired = self.pos.copy()
+        self.on_command = True
 
     def set_stuck(self, name: str):
         """Freeze the actuator called ``name`` ('' for none)."""
@@ -67,8 +72,12 @@ class MockActuators:
         """
         Move through the desired positions (k, 4) of k ticks ``dt`` s apart; return (k, 4).
 
-        ``desired_vel`` (k, 4): the command's velocities (default: its differences), used
-        only where the command is beyond the limits.
+        ``desired_vel`` (k, 4): the command's velocities, used only where the command is
+        beyond the limits; default: the differences of the commanded positions, from the
+        last one commanded (a position-controlled actuator). Not the JTC's velocities: past
+        the end of a trajectory that ends in motion, the JTC holds the last point with its
+        velocity, and a servo fed that velocity forward stands ``2 v / SERVO_BANDWIDTH``
+        off the held position (1 cm at 0.5 m/s), counting limit events at every tick.
         """
         desired = np.asarray(desired, dtype=float).reshape(-1, 4)
         k = len(desired)
@@ -76,17 +85,20 @@ class MockActuators:
             return np.zeros((0, 4))
         path = np.vstack([self.pos, desired])
         vel = np.diff(path, axis=0) / dt
+        commanded_vel = np.diff(np.vstack([self.last_desired, desired]), axis=0) / dt
+        self.last_desired = desired[-1].copy()
         dv = np.diff(np.concatenate([[self.vel[3]], vel[:, 3]])) / dt
         tol = 1.0 + 1e-6
         ok = np.all(np.abs(vel) <= self.v_max * tol) and \
             np.all(np.abs(dv) <= self.a_max * tol) and \
-            np.all((desired >= self.lower) & (desired <= self.upper)) and self.stuck is None
+            np.all((desired >= self.lower) & (desired <= self.upper)) and \
+            self.stuck is None and self.on_command
         if ok:
             out = desired.copy()
             self.vel = vel[-1].copy()
         else:
             if desired_vel is None:
-                desired_vel = vel
+                desired_vel = commanded_vel
             dv_cmd = np.asarray(desired_vel, dtype=float).reshape(-1, 4)
             dv_cmd = np.where(np.isfinite(dv_cmd), dv_cmd, 0.0)
             out = np.empty((k, 4))
@@ -99,24 +111,35 @@ class MockActuators:
     def _track(self, q, q_vel, dt):
         old = self.pos.copy()
         step = q - self.pos
+        tol = 1.0 + 1e-6
+        lim = self.v_max[:3] * dt
+        within = np.abs(step[:3]) <= lim * tol
+        self.pos[:3] = np.where(within, q[:3], old[:3] + np.clip(step[:3], -lim, lim))
         vd = step[3] / dt
-        if np.all(np.abs(step) <= self.v_max * dt * (1 + 1e-6)) and \
-                abs(vd - self.vel[3]) <= self.a_max * dt * (1 + 1e-6):
-            self.pos = q.copy()
+        on = self.on_command and abs(step[3]) <= self.v_max[3] * dt * tol and \
+            abs(vd - self.vel[3]) <= self.a_max * dt * tol
+        if on:
+            self.pos[3] = q[3]
         else:
-            self.limit_events += 1
-            lim = self.v_max[:3] * dt
-            self.pos[:3] += np.clip(step[:3], -lim, lim)
             # delta: a PD servo on the command (100 rad/s, critically damped) with the
-            # command's velocity as feed-forward, its acceleration saturated at a_max
-            x, v = self.pos[3], self.vel[3]
+            # command's velocity as feed-forward, its acceleration saturated at a_max; it
+            # stays on the servo until it has converged (a jump onto the command as soon
+            # as one tick allows it would leave a velocity no next tick can brake within
+            # a_max: a limit cycle of a few encoder counts)
+            x, v = old[3], self.vel[3]
             w = SERVO_BANDWIDTH
             acc = w * w * (q[3] - x) + 2.0 * w * (q_vel[3] - v)
             acc = max(-self.a_max, min(self.a_max, acc))
             v1 = max(-self.v_max[3], min(self.v_max[3], v + acc * dt))
-            self.pos[3] = x + v1 * dt
+            x1 = x + v1 * dt
+            self.on_command = abs(q[3] - x1) <= 1e-9 and abs(q_vel[3] - v1) <= 1e-6
+            self.pos[3] = q[3] if self.on_command else x1
+        if not (on and within.all()):
+            self.limit_events += 1
         if self.stuck is not None:
             self.pos[self.stuck] = old[self.stuck]
+            if self.stuck == 3:
+                self.on_command = False
         self.vel = (self.pos - old) / dt
         return self.pos.copy()
 
