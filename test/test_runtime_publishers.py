@@ -65,8 +65,38 @@ def test_a_nameless_endpoint_is_judged_once_named_or_after_its_grace():
     assert p.check(_pubs('/redundancy_manager') + unknown, 3 * s) == ''
     assert p.check(_pubs('/redundancy_manager', '/stray'), 4 * s).startswith(
         'a second publisher on /task_trajectory: /stray ')
-    # a DDS program that never gets a name: a fault after the grace
-    assert p.check(_pubs('/redundancy_manager') + unknown, 10 * s) == ''
-    assert p.check(_pubs('/redundancy_manager') + unknown, 15 * s) == ''
+    # a DDS program that never gets a name: a fault after the grace (checked every 0.2 s)
+    for k in range(26):
+        assert p.check(_pubs('/redundancy_manager') + unknown, 10 * s + k * s // 5) == ''
     why = p.check(_pubs('/redundancy_manager') + unknown, 15 * s + 1)
     assert why.startswith('1 publisher(s) on /task_trajectory of no known node for 5.0 s')
+
+
+def test_the_grace_of_a_nameless_endpoint_starts_anew_after_a_stall():
+    # the node's process stopped 5 s (SIGSTOP): the others dropped it from the graph and
+    # found it again, and it sees the owner nameless for a moment; the stall is no grace
+    s = 1_000_000_000
+    unknown = _pubs(f'_NODE_NAMESPACE_UNKNOWN_/{UNKNOWN_NODE}')
+    p = SinglePublisher('/task_trajectory', unknown_grace=5.0)
+    assert p.check(unknown, 0) == ''
+    assert p.check(unknown, s // 5) == ''
+    assert p.check(unknown, 5 * s + s // 5) == ''          # after the stall: anew
+    assert p.check(unknown, 6 * s) == ''
+    assert p.check(_pubs('/redundancy_manager'), 6 * s + s // 5) == ''
+
+
+def test_a_nameless_endpoint_with_the_owners_gid_is_the_owner():
+    # after a stall beyond the lease the graph showed the owner's endpoint nameless for
+    # longer than the grace; its GID is the one it had
+    s = 1_000_000_000
+    owner = [Endpoint('/redundancy_manager', TYPE, b'\x01' * 16)]
+    nameless = [Endpoint(f'_NODE_NAMESPACE_UNKNOWN_/{UNKNOWN_NODE}', TYPE, b'\x01' * 16)]
+    other = [Endpoint(f'_NODE_NAMESPACE_UNKNOWN_/{UNKNOWN_NODE}', TYPE, b'\x02' * 16)]
+    p = SinglePublisher('/task_trajectory', unknown_grace=5.0)
+    assert p.check(owner, 0) == ''
+    for k in range(1, 51):                       # 10 s nameless, checked every 0.2 s
+        assert p.check(nameless, k * s // 5) == '', k
+    assert p.owner == '/redundancy_manager'
+    for k in range(51, 78):                      # an endpoint of another GID: judged
+        why = p.check(nameless + other, k * s // 5)
+    assert why.startswith('1 publisher(s) on /task_trajectory of no known node'), why

@@ -314,7 +314,8 @@ class ParamNode(Node):
 
     def publishers_of(self, topic: str) -> List[Endpoint]:
         """Return the publishers of resolved ``topic`` on the ROS graph, one per endpoint."""
-        return [Endpoint(fully_qualified(i.node_namespace, i.node_name), i.topic_type)
+        return [Endpoint(fully_qualified(i.node_namespace, i.node_name), i.topic_type,
+                         bytes(i.endpoint_gid))
                 for i in self.get_publishers_info_by_topic(topic)]
 
 

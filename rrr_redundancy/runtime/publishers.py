@@ -20,7 +20,14 @@ qualified name:
   endpoints from DDS discovery and its node names from its ``ros_discovery_info`` a moment
   later, so every new publisher, a restarted owner too, is unknown at first. Such an
   endpoint is judged once it has a name; one that stays nameless for
-  ``unknown_grace`` (a DDS program that is no ROS node) is a fault.
+  ``unknown_grace`` (a DDS program that is no ROS node) is a fault. The grace counts only
+  time the node checked through: after a gap of ``stale`` between two checks (the node's
+  process stalled) it starts anew.
+* an endpoint keeps its GID for its whole life, and the owner's endpoints are remembered
+  by GID: a nameless endpoint with one of them is the owner. After this node's process
+  stalled beyond the lease (SIGSTOP 5 s), the participants drop each other and find each
+  other again, and the graph may then show the owner's endpoint nameless for longer than
+  the grace (seen for 5 s, in a loaded run); it is the same endpoint.
 
 Plain Python, no ROS import: the node converts the graph's endpoint infos to
 :class:`Endpoint`.
@@ -41,6 +48,7 @@ class Endpoint:
 
     node: str
     topic_type: str
+    gid: bytes = b''    #: the endpoint's GID (empty: unknown)
 
 
 def fully_qualified(namespace: str, name: str) -> str:
@@ -51,18 +59,26 @@ def fully_qualified(namespace: str, name: str) -> str:
 class SinglePublisher:
     """The rule above for one topic (its resolved name, for the reasons)."""
 
-    def __init__(self, topic: str, unknown_grace: float = 5.0):
+    def __init__(self, topic: str, unknown_grace: float = 5.0, stale: float = 1.0):
         self.topic = topic
         self.unknown_grace_ns = int(round(unknown_grace * 1e9))
+        self.stale_ns = int(round(stale * 1e9))
+        self.last_check_ns: Optional[int] = None
         self.owner: Optional[str] = None   # the one node seen alone on the topic last
         self.duplicates = 0                # its endpoints beyond the first, last seen
         self.unknown_since: Optional[int] = None   # endpoints of no known node since (ns)
+        self.owner_gids: frozenset = frozenset()   # the GIDs of the owner's endpoints
 
     def check(self, endpoints: Iterable[Endpoint], now_ns: int) -> str:
         """Return why the topic's publishers at ``now_ns`` are a fault, or '' if sound."""
-        endpoints = list(endpoints)
+        endpoints = [Endpoint(self.owner, e.topic_type, e.gid)
+                     if e.node.endswith(UNKNOWN_NODE) and e.gid and e.gid in self.owner_gids
+                     else e for e in endpoints]
         known = [e for e in endpoints if not e.node.endswith(UNKNOWN_NODE)]
         unknown = len(endpoints) - len(known)
+        if self.last_check_ns is not None and now_ns - self.last_check_ns > self.stale_ns:
+            self.unknown_since = None           # a stalled view: the grace starts anew
+        self.last_check_ns = now_ns
         if not unknown:
             self.unknown_since = None
         elif self.unknown_since is None:
@@ -78,7 +94,10 @@ class SinglePublisher:
             return (f'{len(nodes)} nodes publish {self.topic}: {named}; exactly one may '
                     f'command it')
         if nodes:
+            if nodes[0] != self.owner:
+                self.owner_gids = frozenset()
             self.owner = nodes[0]
+            self.owner_gids |= {e.gid for e in known if e.gid}
         self.duplicates = max(len(known) - 1, 0)
         if unknown and now_ns - self.unknown_since > self.unknown_grace_ns:
             return (f'{unknown} publisher(s) on {self.topic} of no known node for '
