@@ -493,3 +493,66 @@ def test_kinematics_restarted_mid_run(suite):
     assert _manager(session).startswith('fault'), _manager(session)
     _finish_after_reset(session, group)
     assert _audit(session) == []
+
+
+@pytest.mark.parametrize('pause', [0.2, 1.0, 5.0])
+@pytest.mark.parametrize('node', ['trajectory_planner', 'redundancy_manager', 'mock_driver'])
+def test_node_paused_mid_run(suite, node, pause):
+    """
+    A node stops (SIGSTOP) for ``pause`` s in segment 1, then goes on (SIGCONT).
+
+    0.2 s is within every watchdog: the run completes without a fault. 1 and 5 s (5 s:
+    beyond the 3 s lease, so the others drop it from the graph meanwhile): a watchdog
+    faults the manager (no planner trajectory, no /joint_states, or, for the manager
+    itself, what it forwards when it goes on does not join what kinematics sent, which
+    kinematics stopped when its preview ran out); the suite holds, nothing moves until the
+    reset, and the run then completes. A manager stopped 1 s may also be only late: the
+    planner held on its heartbeat, kinematics stopped on the path where the planner's hold
+    came to rest, and when the manager comes back executing the run the planner resumes
+    from there (nodes.md, faults). Nothing unsafe is commanded either way.
+    """
+    import os
+    import signal
+    session, group = suite
+    _start_and_wait_for(session, 'running 1')
+    pid = group.procs[group.names.index(node)].pid
+    os.kill(pid, signal.SIGSTOP)
+    try:
+        session.spin_for(pause)
+    finally:
+        os.kill(pid, signal.SIGCONT)
+    if pause < 0.5:
+        try:
+            session.spin_until(lambda: session.mon.planner_state == 'done', 30.0,
+                               'the run to complete after the pause')
+        except TimeoutError as exc:
+            raise AssertionError(f'{exc}\n{group.tail(20)}') from None
+        assert not _manager(session).startswith('fault'), _manager(session)
+        assert _audit(session) == []
+        return
+    if node == 'redundancy_manager' and pause < 3.0:
+        session.spin_until(lambda: _manager(session).startswith('fault') or
+                           session.mon.planner_state == 'done', 30.0,
+                           'the manager fault, or the run to complete')
+        if session.mon.planner_state == 'done':          # only late
+            assert _audit(session) == []
+            assert session.diagnostics('mock_driver').get('limit_events') == '0'
+            return
+    try:
+        session.spin_until(lambda: _manager(session).startswith('fault'), 5.0,
+                           'the manager fault')
+        session.spin_until(lambda: (session.mon.planner_state or '').startswith(
+            ('held', 'waiting_at_vertex')), 10.0, 'the planner held')
+    except TimeoutError as exc:
+        raise AssertionError(f'{exc}\n{group.tail(20)}') from None
+    if pause > 3.0:
+        _matched_again(session, _now(session))
+    session.spin_for(1.0)                      # (stops and the mock's catch-up end)
+    t0 = _now(session)
+    session.spin_for(1.0)
+    rec = session.mon.rec
+    assert _still(rec.positions, t0) <= 1e-12                  # the robot stands ...
+    assert _still_tl(rec.commands, t0) <= 1e-12                # ... and is told to
+    assert _manager(session).startswith('fault'), _manager(session)
+    _finish_after_reset(session, group)
+    assert _audit(session) == []
