@@ -16,6 +16,20 @@ from rrr_redundancy.nodes.dds_profile import use_suite_profile
 use_suite_profile()     # this process's participants as the nodes': before any rclpy.init
 
 
+def _shm_files():
+    from rrr_redundancy.testing.processes import node_shm_files
+    return node_shm_files()
+
+
+SESSION_SHM = _shm_files()     # what /dev/shm held before the session
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Remove what the session's processes left in /dev/shm that nothing uses any more."""
+    from rrr_redundancy.testing.processes import remove_unused_segments
+    remove_unused_segments(SESSION_SHM)
+
+
 def _require_ros_env():
     if not os.environ.get('ROS_DOMAIN_ID'):
         pytest.skip('ROS_DOMAIN_ID is not set: run the node tests with scripts/run-tests.sh')

@@ -180,11 +180,19 @@ def ros_args(params: Optional[Dict[str, object]] = None, params_file: Optional[s
 
 
 def remove_unused_segments(before):
-    """Remove the node files not in ``before`` that no live process uses; return them."""
+    """
+    Remove the node files not in ``before`` that no live process uses; return them.
+
+    A Fast DDS segment ``X`` and its lock file ``X_el`` go together: while ``X`` is still
+    mapped (a participant being torn down, or one that has not yet dropped a killed
+    node's), ``X_el`` stays too. Fast DDS finds a dead owner's segment by that lock file;
+    without it, nobody would ever remove the segment.
+    """
     new = node_shm_files() - set(before)
     if not new:
         return []
     used, inodes = _mapped_segments()
+    used |= {n + '_el' for n in used}
     removed = []
     for name in sorted(new - used):
         try:
