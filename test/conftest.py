@@ -12,21 +12,16 @@ import os
 import pytest
 
 from rrr_redundancy.nodes.dds_profile import use_suite_profile
+from rrr_redundancy.testing.processes import node_shm_files, remove_unused_segments
 
 use_suite_profile()     # this process's participants as the nodes': before any rclpy.init
 
 
-def _shm_files():
-    from rrr_redundancy.testing.processes import node_shm_files
-    return node_shm_files()
-
-
-SESSION_SHM = _shm_files()     # what /dev/shm held before the session
+SESSION_SHM = node_shm_files()     # what /dev/shm held before the session
 
 
 def pytest_sessionfinish(session, exitstatus):
     """Remove what the session's processes left in /dev/shm that nothing uses any more."""
-    from rrr_redundancy.testing.processes import remove_unused_segments
     remove_unused_segments(SESSION_SHM)
 
 

@@ -119,7 +119,7 @@ class RedundancyManager(ParamNode):
                        tighten='down'),
             self.param('approach_min_time', 0.5, 'the shortest approach (s)', 0.05, 60.0,
                        tighten='up'),
-            tuple(self.param('approach_start_tolerance', [0.005, 0.005, 0.005, 0.0005],
+            tuple(self.param('approach_start_tolerance', list(ApproachLimits.start_tolerance),
                              'theta_1..3 (rad), delta (m): the measured positions this '
                              'close to the held ones; with nothing sent yet, no approach '
                              'this close to the start', validator=finite_list(4),

@@ -30,6 +30,8 @@ from typing import Tuple
 
 import numpy as np
 
+from .trajectory_gate import START_TOLERANCE
+
 __all__ = ['Approach', 'ApproachError', 'ApproachLimits', 'plan_approach', 'pose_of']
 
 #: peak of ds/du of the quintic law (at u = 1/2)
@@ -52,7 +54,7 @@ class ApproachLimits:
     #: rad (theta_1..3), m (delta): how far the measured positions may be from the ones the
     #: controller holds; with nothing commanded yet, the distance to the target under which
     #: no approach is made (the first command bridges it, as the JTC does from its state)
-    start_tolerance: Tuple[float, ...] = (0.005, 0.005, 0.005, 0.0005)
+    start_tolerance: Tuple[float, ...] = START_TOLERANCE
 
     def __post_init__(self):
         for name in ('speed', 'angular_speed', 'min_time'):

@@ -85,8 +85,7 @@ class MockActuators:
             return np.zeros((0, 4))
         path = np.vstack([self.pos, desired])
         vel = np.diff(path, axis=0) / dt
-        commanded_vel = np.diff(np.vstack([self.last_desired, desired]), axis=0) / dt
-        self.last_desired = desired[-1].copy()
+        last_desired, self.last_desired = self.last_desired, desired[-1].copy()
         dv = np.diff(np.concatenate([[self.vel[3]], vel[:, 3]])) / dt
         tol = 1.0 + 1e-6
         ok = np.all(np.abs(vel) <= self.v_max * tol) and \
@@ -98,7 +97,7 @@ class MockActuators:
             self.vel = vel[-1].copy()
         else:
             if desired_vel is None:
-                desired_vel = commanded_vel
+                desired_vel = np.diff(np.vstack([last_desired, desired]), axis=0) / dt
             dv_cmd = np.asarray(desired_vel, dtype=float).reshape(-1, 4)
             dv_cmd = np.where(np.isfinite(dv_cmd), dv_cmd, 0.0)
             out = np.empty((k, 4))
