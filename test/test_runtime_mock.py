@@ -45,3 +45,21 @@ def test_the_jtc_velocity_fed_forward_at_a_hold_would_stand_off_it():
         act.advance(DT, np.repeat(held[None, :], 10, axis=0),
                     np.repeat(np.array([[0.0, 0.0, 0.0, 0.5]]), 10, axis=0))
     assert abs(act.pos[3] - held[3] - 0.01) < 1e-4
+
+
+def test_delta_caught_up_by_the_servo_follows_a_moving_command_exactly_again():
+    # the servo once compared the new command with the position of the tick before: it
+    # settled one tick ahead of a moving command (0.1 mm at 0.1 m/s), never back on it,
+    # with a limit event at every tick for as long as delta moved
+    act = MockActuators([0.0] * 4, LOWER, UPPER, V_MAX, A_MAX)
+    act.vel[3], act.on_command = 0.05, False          # off its command, slower than it
+    path = np.zeros((600, 4))
+    path[:, 3] = 0.1 * DT * np.arange(1, 601)
+    for i in range(0, 300, 10):
+        act.advance(DT, path[i:i + 10])
+    assert act.on_command
+    events = act.limit_events
+    for i in range(300, 600, 10):
+        out = act.advance(DT, path[i:i + 10])
+        np.testing.assert_array_equal(out, path[i:i + 10])
+    assert act.limit_events == events

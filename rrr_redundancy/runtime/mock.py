@@ -127,7 +127,9 @@ class MockActuators:
             # a_max: a limit cycle of a few encoder counts)
             x, v = old[3], self.vel[3]
             w = SERVO_BANDWIDTH
-            acc = w * w * (q[3] - x) + 2.0 * w * (q_vel[3] - v)
+            # (the error at this tick, x + v dt, not at the last: else it settles a tick
+            # ahead of a moving command, never back on it)
+            acc = w * w * (q[3] - x - v * dt) + 2.0 * w * (q_vel[3] - v)
             acc = max(-self.a_max, min(self.a_max, acc))
             v1 = max(-self.v_max[3], min(self.v_max[3], v + acc * dt))
             x1 = x + v1 * dt
