@@ -25,6 +25,18 @@ def pytest_sessionfinish(session, exitstatus):
     remove_unused_segments(SESSION_SHM)
 
 
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """Add the last lines of every running node's log to the report of a failed test."""
+    outcome = yield
+    report = outcome.get_result()
+    if report.when == 'call' and report.failed:
+        from rrr_redundancy.testing.processes import LIVE_GROUPS
+        for i, group in enumerate(list(LIVE_GROUPS)):
+            report.sections.append((f'node logs, group {i}: the last 40 lines of each',
+                                    group.tail(40)))
+
+
 def _require_ros_env():
     if not os.environ.get('ROS_DOMAIN_ID'):
         pytest.skip('ROS_DOMAIN_ID is not set: run the node tests with scripts/run-tests.sh')

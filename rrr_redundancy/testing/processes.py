@@ -19,6 +19,7 @@ import sys
 import tempfile
 import time
 from typing import Dict, List, Optional
+import weakref
 
 from ..nodes.dds_profile import use_suite_profile
 from ..nodes.params_file import NODE_NAMES
@@ -218,6 +219,10 @@ def _kill_group(pgid: int):
         pass
 
 
+#: the groups of this process not stopped yet (a failed test reports their logs)
+LIVE_GROUPS: 'weakref.WeakSet[ProcessGroup]' = weakref.WeakSet()
+
+
 class ProcessGroup:
     """Node processes started together, stopped and cleaned up together."""
 
@@ -235,6 +240,7 @@ class ProcessGroup:
         self.shm_before = node_shm_files()
         self.logs = {}
         self.killed: List[subprocess.Popen] = []
+        LIVE_GROUPS.add(self)
 
     def start(self, node: str, params=None, params_file=None, extra=None, name=None):
         """
@@ -317,6 +323,7 @@ class ProcessGroup:
         for p in self.procs + self.killed:       # whatever they started (own sessions)
             _kill_group(p.pid)
         self.cleanup_shm()
+        LIVE_GROUPS.discard(self)
 
     def cleanup_shm(self):
         """Remove the node files created since start that no live process uses."""
