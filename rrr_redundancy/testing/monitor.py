@@ -12,7 +12,7 @@ from typing import Callable, Dict, Optional
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
-from lifecycle_msgs.srv import ChangeState
+from lifecycle_msgs.srv import ChangeState, GetState
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.srv import SetParameters
 from rclpy.executors import SingleThreadedExecutor
@@ -153,6 +153,13 @@ class Monitor(Node):
             self.param_clients[key] = self.create_client(ChangeState, f'{node}/change_state')
         return self.param_clients[key]
 
+    def lifecycle_state_client(self, node):
+        """Return a lifecycle GetState client of /<node>."""
+        key = ('get_state', node)
+        if key not in self.param_clients:
+            self.param_clients[key] = self.create_client(GetState, f'{node}/get_state')
+        return self.param_clients[key]
+
 
 class Session:
     """Drive a running suite through a Monitor (bounded waits everywhere)."""
@@ -218,19 +225,54 @@ class Session:
                 if attempt == retries:
                     raise
 
+    #: the primary state each transition ends in when it succeeds
+    TRANSITION_GOALS = {'configure': 'inactive', 'activate': 'active',
+                        'deactivate': 'inactive', 'cleanup': 'unconfigured',
+                        'shutdown': 'finalized'}
+
     def lifecycle(self, node: str, transition: str, timeout=10.0) -> bool:
         """
         Ask the managed node /<node> for a transition; return whether it succeeded.
 
         ``transition``: configure, activate, deactivate, cleanup or shutdown (from any
-        primary state).
+        primary state). An answer that does not come within a third of what is left of
+        ``timeout`` is asked for again after reading the node's state (``get_state``): with
+        Fast DDS, a request sent just as the server discovers the client can lose its
+        answer. A node that has moved from where it was to the transition's goal state took
+        it (True); else the request is sent again (a refused transition is refused again,
+        from the same state).
         """
-        if transition not in ('configure', 'activate', 'deactivate', 'cleanup', 'shutdown'):
+        if transition not in self.TRANSITION_GOALS:
             raise ValueError(f'unknown transition {transition!r}')
+        goal = self.TRANSITION_GOALS[transition]
         req = ChangeState.Request()
         req.transition.label = transition        # (looked up in the current state)
-        return bool(self.call(self.mon.lifecycle_client(node), req, timeout,
-                              f'{node}/change_state').success)
+        client = self.mon.lifecycle_client(node)
+        deadline = time.monotonic() + timeout
+        self.spin_until(client.service_is_ready, timeout, f'{node}/change_state to be '
+                        'available')
+        start = self.lifecycle_state(node, max(deadline - time.monotonic(), 1.0))
+        for attempt in range(3):
+            if attempt:
+                state = self.lifecycle_state(node, max(deadline - time.monotonic(), 1.0))
+                if state == goal != start:       # it took the transition: the answer was lost
+                    return True
+            future = client.call_async(req)
+            try:
+                self.spin_until(future.done, max(deadline - time.monotonic(), 0.0) /
+                                (3 - attempt), f'{node}/change_state to answer')
+                return bool(future.result().success)
+            except TimeoutError:
+                client.remove_pending_request(future)
+                if attempt == 2:
+                    raise
+        raise AssertionError('not reached')
+
+    def lifecycle_state(self, node: str, timeout=5.0) -> str:
+        """Return the label of the primary state of the managed node /<node>."""
+        res = self.call(self.mon.lifecycle_state_client(node), GetState.Request(), timeout,
+                        f'{node}/get_state', retries=2)
+        return res.current_state.label
 
     def wait_ready(self, timeout=30.0):
         """Wait until the planner and the manager are up and every stream is received."""
