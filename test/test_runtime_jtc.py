@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from rrr_redundancy.runtime.jtc import (
-    ActiveTrajectory, hold_position_trajectory, to_controller_order, TrajectoryArrays,
-    validate)
+    ActiveTrajectory, GridSamples, hold_position_trajectory, to_controller_order,
+    TrajectoryArrays, validate)
 
 MS = 1_000_000
 S = 1_000_000_000
@@ -448,3 +448,27 @@ def test_vectorized_sampling_agrees_with_a_slow_reference(fields):
     for k, got in enumerate((s.positions, s.velocities, s.accelerations)):
         want = np.array([ref[k] for ref in refs if ref is not None])
         np.testing.assert_allclose(got[valid], want, rtol=1e-9, atol=1e-7)
+
+
+@pytest.mark.parametrize('max_ticks', [20_000, 50])
+def test_grid_samples_are_what_sampling_the_ticks_returns(max_ticks):
+    """Samples taken once at the take-over: the same, bit for bit, in and past the grid."""
+    rng = np.random.default_rng(5)
+    period = MS
+    tfs = np.cumsum(rng.integers(20, 60, size=5)) * MS + MS // 2     # the end off the grid
+    t = TrajectoryArrays(JOINTS, 0, tfs, rng.normal(size=(5, 3)), rng.normal(size=(5, 3)),
+                         rng.normal(size=(5, 3)))
+    active = ActiveTrajectory(JOINTS)
+    first = 2 * S + 3 * period
+    active.replace(t, first, *rng.normal(size=(3, 3)), state_time_ns=first - period)
+    grid = GridSamples(active, first, period, max_ticks=max_ticks)
+    end = (active.end_ns - first) // period + 40            # well past the last point
+    windows = [(i, k) for i in range(0, end, 7) for k in (1, 10)] + [(-3, 10), (end, 10)]
+    for i, k in windows:
+        ticks = first + period * np.arange(i, i + k, dtype=np.int64)
+        for ts in (ticks, ticks + 1):                       # on the grid, and off it
+            got, want = grid.take(ts), active.sample(ts)
+            for g, w in zip(got, want):
+                np.testing.assert_array_equal(g, w)
+    with pytest.raises(ValueError, match='period_ns'):
+        GridSamples(active, first, 0)

@@ -47,6 +47,51 @@ def test_the_jtc_velocity_fed_forward_at_a_hold_would_stand_off_it():
     assert abs(act.pos[3] - held[3] - 0.01) < 1e-4
 
 
+def _state(act):
+    return (act.pos.copy(), act.vel.copy(), act.last_desired.copy(), act.limit_events,
+            act.on_command)
+
+
+def test_following_a_checked_path_is_what_advancing_through_it_does():
+    """Steps checked once on the grid: the same state as advance, batch after batch."""
+    rng = np.random.default_rng(4)
+    kinds = ('feasible', 'too fast', 'faster mid-way', 'beyond the limit', 'servo')
+    followed = dict.fromkeys(kinds, 0)
+    for trial in range(60):
+        kind, n = kinds[trial % len(kinds)], 400
+        t = DT * np.arange(n)[:, None]
+        a = rng.uniform(-1.0, 1.0, size=4) * (60.0 if kind == 'too fast' else 5.0)
+        path = 0.5 * a * t ** 2
+        if kind == 'faster mid-way':                 # delta's acceleration 10 -> 30 m/s^2
+            s = np.maximum(t[:, 0] - 0.2, 0.0)
+            path[:, 3] = 5.0 * t[:, 0] ** 2 + 10.0 * s ** 2
+        if kind == 'beyond the limit':               # delta crosses 0.5 m at 0.2 s
+            path[:, 3] = 0.48 + 0.5 * t[:, 0] ** 2
+        fast = MockActuators(path[0], LOWER, UPPER, V_MAX, A_MAX)
+        ref = MockActuators(path[0], LOWER, UPPER, V_MAX, A_MAX)
+        if kind == 'servo':                          # delta at 0.05 m/s, its path at 0.1:
+            path[:, 3] = 0.1 * t[:, 0]               # the servo brings it on the path
+            fast.vel[3] = ref.vel[3] = 0.05
+            fast.on_command = ref.on_command = False
+        steps = fast.path_steps(DT, path)
+        assert not steps.ok[:2].any()
+        i = 1
+        while i < n:
+            rows = path[i:i + int(rng.integers(1, 12))]
+            if fast.follow(steps, i, len(rows)):
+                followed[kind] += 1
+            else:
+                fast.advance(DT, rows)
+            ref.advance(DT, rows)
+            for got, want in zip(_state(fast), _state(ref)):
+                np.testing.assert_array_equal(got, want)
+            i += len(rows)
+    assert all(followed.values()), followed          # each kind followed part of the way
+    act = MockActuators(path[0], LOWER, UPPER, V_MAX, A_MAX)
+    act.set_stuck('delta')
+    assert not act.follow(act.path_steps(DT, path), 2, 3)    # a fault: never the fast way
+
+
 def test_delta_caught_up_by_the_servo_follows_a_moving_command_exactly_again():
     # the servo once compared the new command with the position of the tick before: it
     # settled one tick ahead of a moving command (0.1 mm at 0.1 m/s), never back on it,

@@ -38,7 +38,7 @@ from .markers import mechanism_markers
 from ..config import config_file
 from ..mechanism import Mechanism
 from ..runtime.joint_map import check_joint_names
-from ..runtime.jtc import ActiveTrajectory, to_controller_order, validate
+from ..runtime.jtc import ActiveTrajectory, GridSamples, to_controller_order, validate
 from ..runtime.messages import as_arrays, FRAME, joint_state_bytes, pose_bytes
 from ..runtime.mock import MeasuredPose, MockActuators, RESOLUTION
 from ..runtime.trajectory_gate import JOINT_NAMES
@@ -137,6 +137,8 @@ class MockDriver(ParamNode):
             theta0 = np.asarray(turns, dtype=float)
         self.act = MockActuators([*theta0, delta0], lower, upper, v_max, a_max, res)
         self.jtc = ActiveTrajectory(self.names)
+        self.samples = None                    # the active trajectory at the coming ticks
+        self.steps = None                      # and which of them the actuators take exactly
         self.shown = tuple(self.names if shown == [''] else shown)
         self.shown_index = np.array([self.names.index(n) if n in self.names else -1
                                      for n in self.shown])
@@ -302,17 +304,25 @@ class MockDriver(ParamNode):
         else:
             state = (self.act.pos, self.act.vel, np.zeros(4))
         self.jtc.replace(traj, tick_ns, *state, state_time_ns=prev)
+        self.samples = GridSamples(self.jtc, tick_ns, self.period_ns)   # the coming ticks
+        self.steps = self.act.path_steps(self.dt, self.samples.samples.positions)
 
     def _follow(self, ticks):
         """Command the active trajectory at ``ticks`` and move the actuators."""
         if not self.jtc.has_trajectory or len(ticks) == 0:
             self.act.advance(self.dt, np.repeat(self.command[None, :], len(ticks), axis=0))
             return
-        s = self.jtc.sample(ticks)
-        pos = np.where(s.valid[:, None], s.positions, self.command)
-        self.act.advance(self.dt, pos)          # (position-controlled: see advance)
-        self.command = pos[-1].copy()
-        v, a = s.velocities[-1], s.accelerations[-1]     # NaN: not in the trajectory
+        i0 = self.samples.index(ticks)
+        if i0 is not None and self.act.follow(self.steps, i0, len(ticks)):
+            s, last = self.samples.samples, i0 + len(ticks) - 1      # (checked at take-over)
+            self.command = s.positions[last].copy()
+            v, a = s.velocities[last], s.accelerations[last]
+        else:
+            s = self.samples.take(ticks)
+            pos = np.where(s.valid[:, None], s.positions, self.command)
+            self.act.advance(self.dt, pos)          # (position-controlled: see advance)
+            self.command = pos[-1].copy()
+            v, a = s.velocities[-1], s.accelerations[-1]     # NaN: not in the trajectory
         self.command_vel = np.where(np.isfinite(v), v, 0.0)
         self.command_acc = np.where(np.isfinite(a), a, 0.0)
         self.tick_ns = int(ticks[-1])

@@ -415,20 +415,14 @@ def spline_coefficients(pa, va, aa, pb, vb, ab, duration_s, degree: int) -> np.n
 
 def evaluate_spline(coef: np.ndarray, tau: np.ndarray):
     """Evaluate coefficients (k, m, 6) at tau (k,) s: positions, velocities, accelerations."""
-    t = tau[:, None]
-    p = np.zeros(coef.shape[:2])
-    v = np.zeros(coef.shape[:2])
-    a = np.zeros(coef.shape[:2])
-    powers = [np.ones_like(t)]       # t ** 0 .. t ** 5, by repeated products as in the JTC
-    for _ in range(5):
-        powers.append(powers[-1] * t)
-    for i in range(6):
-        p = p + powers[i] * coef[:, :, i]
-        if i >= 1:
-            v = v + i * powers[i - 1] * coef[:, :, i]
-        if i >= 2:
-            a = a + i * (i - 1) * powers[i - 2] * coef[:, :, i]
-    return p, v, a
+    e = np.arange(6.0)
+    powers = tau[:, None] ** e                  # (k, 6): tau ** 0 .. tau ** 5
+    w = np.zeros((len(tau), 6, 3))              # the weights of each coefficient in p, v, a
+    w[:, :, 0] = powers
+    w[:, 1:, 1] = e[1:] * powers[:, :5]
+    w[:, 2:, 2] = (e[2:] * (e[2:] - 1.0)) * powers[:, :4]
+    out = coef @ w                              # (k, m, 3): one product for the three
+    return out[..., 0], out[..., 1], out[..., 2]
 
 
 class ActiveTrajectory:
@@ -653,3 +647,72 @@ class ActiveTrajectory:
         self._require()
         result = np.asarray(t_ns) >= self._knots[-1]
         return bool(result) if result.ndim == 0 else result
+
+
+class GridSamples:
+    """
+    The active trajectory sampled once on the update grid, for the updates that follow.
+
+    A controller's updates come on a fixed grid (``first_ns + i * period_ns``), and the
+    active trajectory does not change between two take-overs, so its samples at the coming
+    ticks are known at the take-over. Sampling them there in one vectorized call, from
+    ``first_ns`` to the tick after the last point (from there on the trajectory holds), costs
+    less than sampling each batch of ticks as it comes. :meth:`take` returns exactly what
+    ``traj.sample(ticks)`` returns; ticks off the grid, before ``first_ns`` or past
+    ``max_ticks`` are sampled directly.
+
+    ``traj``: the :class:`ActiveTrajectory` just replaced; ``first_ns``: the take-over tick
+    (ns); ``period_ns``: the update period (ns, > 0); ``max_ticks``: the most ticks sampled
+    ahead (memory: 100 bytes per tick).
+    """
+
+    def __init__(self, traj: ActiveTrajectory, first_ns: int, period_ns: int,
+                 max_ticks: int = 20_000):
+        if period_ns <= 0:
+            raise ValueError(f'period_ns {period_ns} must be > 0')
+        self._traj = traj
+        self._first = int(first_ns)
+        self._period = int(period_ns)
+        ticks = max(1, min(int(max_ticks), (traj.end_ns - self._first) // self._period + 2))
+        self._s = traj.sample(self._first + self._period * np.arange(ticks, dtype=np.int64))
+        # the last row is at or past the last point (a hold) unless max_ticks cut it short
+        self._holds = self._first + self._period * (ticks - 1) >= traj.end_ns
+
+    @property
+    def samples(self) -> TrajectorySample:
+        """Return the samples at the grid's ticks (n rows, from ``first_ns``)."""
+        return self._s
+
+    def index(self, ticks: np.ndarray) -> Optional[int]:
+        """
+        Return the grid row of ``ticks[0]``, or None.
+
+        None unless ``ticks`` (k,) are consecutive ticks of the grid, all within it.
+        """
+        k = len(ticks)
+        if k == 0:
+            return None
+        i0, off = divmod(int(ticks[0]) - self._first, self._period)
+        if off or i0 < 0 or i0 + k > len(self._s.valid) or \
+                int(ticks[-1]) - int(ticks[0]) != (k - 1) * self._period:
+            return None
+        return i0
+
+    def take(self, ticks: np.ndarray) -> TrajectorySample:
+        """Return the samples at ``ticks`` (k,) int64 ns, consecutive ticks of the grid."""
+        k = len(ticks)
+        if k == 0:
+            return self._traj.sample(ticks)
+        i0, off = divmod(int(ticks[0]) - self._first, self._period)
+        n = len(self._s.valid)
+        on_grid = off == 0 and i0 >= 0 and int(ticks[-1]) - int(ticks[0]) == (k - 1) * \
+            self._period
+        if not on_grid or (i0 + k > n and not self._holds):
+            return self._traj.sample(ticks)
+        if i0 + k <= n:
+            rows = slice(i0, i0 + k)
+        else:                                   # past the end: the hold, the last row
+            rows = np.minimum(np.arange(i0, i0 + k), n - 1)
+        s = self._s
+        return TrajectorySample(s.positions[rows], s.velocities[rows], s.accelerations[rows],
+                                s.valid[rows])

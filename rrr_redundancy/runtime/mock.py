@@ -12,7 +12,7 @@ the update loop with what the trajectory controller commands (:mod:`.jtc`). Faul
 from __future__ import annotations
 
 import math
-from typing import Optional, Sequence
+from typing import NamedTuple, Optional, Sequence
 
 import numpy as np
 
@@ -21,6 +21,20 @@ from .trajectory_gate import JOINT_NAMES
 RESOLUTION = (math.radians(0.025),) * 3 + (40e-6,)
 #: bandwidth (rad/s) of delta's servo while a command is beyond the limits
 SERVO_BANDWIDTH = 100.0
+
+
+class PathSteps(NamedTuple):
+    """
+    A path of positions on an update grid and which of its steps the ideal servo takes.
+
+    ``path`` (n, 4) rad or m; ``vel`` (n, 4): each row's step from the row before over the
+    tick (row 0: 0); ``ok`` (n,) bool: row i is an exact step from row i - 1 (never rows 0
+    and 1). From :meth:`MockActuators.path_steps`.
+    """
+
+    path: np.ndarray
+    vel: np.ndarray
+    ok: np.ndarray
 
 
 class MockActuators:
@@ -83,15 +97,15 @@ class MockActuators:
         k = len(desired)
         if k == 0:
             return np.zeros((0, 4))
-        path = np.vstack([self.pos, desired])
-        vel = np.diff(path, axis=0) / dt
+        vel = (desired - np.concatenate((self.pos[None, :], desired[:-1]))) / dt
         last_desired, self.last_desired = self.last_desired, desired[-1].copy()
-        dv = np.diff(np.concatenate([[self.vel[3]], vel[:, 3]])) / dt
         tol = 1.0 + 1e-6
-        ok = np.all(np.abs(vel) <= self.v_max * tol) and \
-            np.all(np.abs(dv) <= self.a_max * tol) and \
-            np.all((desired >= self.lower) & (desired <= self.upper)) and \
-            self.stuck is None and self.on_command
+        ok = self.stuck is None and self.on_command and \
+            bool((np.abs(vel) <= self.v_max * tol).all()) and \
+            bool(((desired >= self.lower) & (desired <= self.upper)).all())
+        if ok:                              # delta's change of velocity, tick by tick
+            dv = np.diff(vel[:, 3], prepend=self.vel[3]) / dt
+            ok = bool((np.abs(dv) <= self.a_max * tol).all())
         if ok:
             out = desired.copy()
             self.vel = vel[-1].copy()
@@ -106,6 +120,43 @@ class MockActuators:
                                      dt)
         self.pos = out[-1].copy()
         return out
+
+    def path_steps(self, dt: float, path) -> 'PathSteps':
+        """
+        Return which steps of ``path`` (n, 4), positions ``dt`` s apart, advance takes exactly.
+
+        Row i from row i - 1, with delta's velocity from the step before; rows 0 and 1 are
+        never such steps (they depend on where the actuators are). For :meth:`follow`: a
+        controller's trajectory sampled once on its update grid.
+        """
+        path = np.asarray(path, dtype=float)
+        vel = np.zeros_like(path)
+        vel[1:] = (path[1:] - path[:-1]) / dt
+        tol = 1.0 + 1e-6
+        ok = np.all(np.abs(vel) <= self.v_max * tol, axis=1) & \
+            np.all((path >= self.lower) & (path <= self.upper), axis=1)
+        ok[1:] &= np.abs(np.diff(vel[:, 3]) / dt) <= self.a_max * tol
+        ok[:2] = False
+        return PathSteps(path, vel, ok)
+
+    def follow(self, steps: 'PathSteps', i0: int, k: int) -> bool:
+        """
+        Take rows ``i0 .. i0 + k - 1`` of ``steps`` as :meth:`advance` would; True if done.
+
+        Only when advance would take them exactly: the actuators stand on row ``i0 - 1``
+        with its velocity of delta, and every step is one advance takes. Else nothing moves
+        (False): call :meth:`advance`.
+        """
+        if self.stuck is not None or not self.on_command or i0 < 2 or \
+                i0 + k > len(steps.ok) or self.vel[3] != steps.vel[i0 - 1, 3] or \
+                not (self.pos == steps.path[i0 - 1]).all() or \
+                not steps.ok[i0:i0 + k].all():
+            return False
+        last = i0 + k - 1
+        self.pos = steps.path[last].copy()
+        self.vel = steps.vel[last].copy()
+        self.last_desired = self.pos.copy()
+        return True
 
     def _track(self, q, q_vel, dt):
         old = self.pos.copy()
