@@ -112,6 +112,47 @@ def test_joint_state_both_ways_against_rclpy(m, frame, with_vel, with_eff):
         assert np.array_equal(got, want, equal_nan=True)
 
 
+def test_joint_state_layout_reused_with_new_stamps_and_values():
+    """The layout of a stream is reused: each message still has its own stamp and values."""
+    rng = np.random.default_rng(3)
+    names = ['theta_1', 'delta']
+    for k in range(5):
+        pos, vel = rng.normal(size=2), rng.normal(size=2)
+        back = deserialize_message(encode_joint_state(STAMP + k * 999_999_937, 'base', names,
+                                                      pos, vel), JointState)
+        stamp = back.header.stamp.sec * 1_000_000_000 + back.header.stamp.nanosec
+        assert stamp == STAMP + k * 999_999_937 and back.header.frame_id == 'base'
+        assert list(back.position) == list(pos) and list(back.velocity) == list(vel)
+        assert back.name == names and len(back.effort) == 0
+
+
+def test_a_streams_layout_read_at_once_is_what_reading_each_field_gives():
+    """Messages of several layouts in any order, some of one length: each read exactly."""
+    from rrr_redundancy.runtime import cdr
+    rng = np.random.default_rng(8)
+    shapes = [(['a', 'b', 'c', 'd'], 4, 0, 4), (['a', 'b', 'c', 'd'], 4, 4, 0),  # one length
+              (['a', 'b', 'c', 'd'], 4, 4, 4), (['a', 'b', 'c', 'e'], 4, 4, 4),
+              (['theta_1', 'delta'], 2, 2, 0), (['theta_1', 'delta'], 2, 0, 0)]
+    msgs = []
+    for k in range(300):
+        names, n_p, n_v, n_e = shapes[int(rng.integers(len(shapes)))]
+        msg = JointState(name=names, position=rng.normal(size=n_p).tolist(),
+                         velocity=rng.normal(size=n_v).tolist(),
+                         effort=rng.normal(size=n_e).tolist())
+        msg.header.stamp.sec, msg.header.stamp.nanosec = 1_797_320_000 + k, 1000 * k
+        msg.header.frame_id = 'base' if k % 3 else ''
+        msgs.append(serialize_message(msg))
+    assert len({len(m) for m in msgs}) < len({m[:64] for m in msgs})
+    for data in msgs:
+        got = decode_joint_state(data)              # the last layout's, when it is
+        cdr._last_layout = None
+        assert got == decode_joint_state(data)      # field by field
+    cut = msgs[0][:-8]                               # short: refused, whatever came before
+    decode_joint_state(msgs[0])
+    with pytest.raises(ValueError):
+        decode_joint_state(cut)
+
+
 def test_joint_state_lengths_and_bytes_are_checked():
     with pytest.raises(ValueError, match='velocity has 1 values for 2 names'):
         encode_joint_state(0, '', 'ab', [0.0, 1.0], [1.0])

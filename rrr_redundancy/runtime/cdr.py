@@ -28,7 +28,7 @@ The 100 Hz streams go the same way for the same reason at a smaller scale
 from __future__ import annotations
 
 import struct
-from typing import NamedTuple, Sequence, Tuple
+from typing import NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -324,26 +324,62 @@ def _doubles(w: _Writer, vals):
         w.buf += struct.pack(f'<{len(vals)}d', *vals)
 
 
+#: the byte layouts of the JointStates encoded lately: (frame_id, names, lengths) ->
+#: (the message with zero stamp and values, the offset of each array's values or None)
+_joint_state_layouts: dict = {}
+
+
+def _joint_state_layout(frame_id: str, names: Tuple[str, ...], lengths: Tuple[int, ...]):
+    key = (frame_id, names, lengths)
+    layout = _joint_state_layouts.get(key)
+    if layout is None:
+        w = _Writer()
+        _header(w, 0, frame_id)
+        w.u32(len(names))
+        for n in names:
+            w.string(n)
+        offsets = []
+        for length in lengths:
+            w.u32(length)
+            if length:
+                w.align(8)
+                offsets.append(len(ENCAPSULATION) + len(w.buf))
+                w.buf += bytes(8 * length)
+            else:
+                offsets.append(None)
+        layout = (ENCAPSULATION + bytes(w.buf), tuple(offsets))
+        if len(_joint_state_layouts) >= 16:         # (a stream has one: a few at most)
+            _joint_state_layouts.clear()
+        _joint_state_layouts[key] = layout
+    return layout
+
+
 def encode_joint_state(stamp_ns: int, frame_id: str, names: Sequence[str], position,
                        velocity=(), effort=()) -> bytes:
     """
     Return the serialized sensor_msgs/JointState (bytes for ``Publisher.publish``).
 
     ``stamp_ns`` (ns, >= 0); ``position`` as long as ``names`` (rad, m); ``velocity`` and
-    ``effort`` empty or as long. ValueError for lengths that do not match.
+    ``effort`` empty or as long. ValueError for lengths that do not match. A stream's
+    layout (its frame_id, names and lengths) is computed once and reused: each message is
+    then a copy of it with the stamp and the values written in.
     """
-    names = list(names)
-    w = _Writer()
-    _header(w, stamp_ns, frame_id)
-    w.u32(len(names))
-    for n in names:
-        w.string(n)
+    names = tuple(names)
+    if stamp_ns < 0:
+        raise ValueError(f'header.stamp {stamp_ns} ns must not be negative')
+    arrays = []
     for what, vals in (('position', position), ('velocity', velocity), ('effort', effort)):
-        vals = [float(v) for v in vals]
-        if len(vals) != len(names) and (vals or what == 'position'):
-            raise ValueError(f'{what} has {len(vals)} values for {len(names)} names')
-        _doubles(w, vals)
-    return ENCAPSULATION + bytes(w.buf)
+        a = np.asarray(vals, dtype='<f8').reshape(-1)
+        if len(a) != len(names) and (len(a) or what == 'position'):
+            raise ValueError(f'{what} has {len(a)} values for {len(names)} names')
+        arrays.append(a)
+    template, offsets = _joint_state_layout(frame_id, names, tuple(len(a) for a in arrays))
+    buf = bytearray(template)
+    struct.pack_into('<iI', buf, len(ENCAPSULATION), int(stamp_ns) // NS, int(stamp_ns) % NS)
+    for at, a in zip(offsets, arrays):
+        if at is not None:
+            buf[at:at + 8 * len(a)] = a.tobytes()
+    return bytes(buf)
 
 
 def encode_pose_stamped(stamp_ns: int, frame_id: str, position, orientation) -> bytes:
@@ -368,8 +404,51 @@ def _read_doubles(r: _Reader, what: str) -> Tuple[float, ...]:
     return r.unpack(f'{n}d', 8 * n, 8, what) if n else ()
 
 
-#: the bytes of the names of the last JointState decoded, and the names they hold
-_last_names: Tuple[bytes, Tuple[str, ...]] = (b'', ())
+class _StreamLayout(NamedTuple):
+    """The layout of the last JointState decoded: a stream's next ones have the same."""
+
+    size: int                       # the message's length (bytes)
+    head_end: int                   # where its names end (from the start of the bytes)
+    head: bytes                     # its bytes from the frame_id to there
+    frame_id: str
+    name: Tuple[str, ...]
+    unpack: struct.Struct           # the stamp, then each array's count and values
+    counts: Tuple[int, int, int]    # of position, velocity, effort
+
+
+#: the last JointState's layout (one read and one write: another thread may replace it)
+_last_layout: Optional[_StreamLayout] = None
+_HEAD = len(ENCAPSULATION) + 8      # the frame_id starts after the stamp
+
+
+def _layout_of(size: int, data: bytes, head_end: int, frame: str, names,
+               counts) -> _StreamLayout:
+    """Return the layout of a JointState whose names end at CDR offset ``head_end``."""
+    fmt, o = [f'<{len(ENCAPSULATION)}xiI{head_end - 8}x'], head_end
+    for c in counts:
+        fmt.append(f'{_pad(o, 4)}xI')
+        o += _pad(o, 4) + 4
+        if c:
+            fmt.append(f'{_pad(o, 8)}x{c}d')
+            o += _pad(o, 8) + 8 * c
+    end = len(ENCAPSULATION) + head_end
+    return _StreamLayout(size, end, bytes(data[_HEAD:end]), frame, tuple(names),
+                         struct.Struct(''.join(fmt)), tuple(counts))
+
+
+def _decode_as_last(data: bytes, layout: _StreamLayout) -> Optional[JointStateArrays]:
+    """Return the JointState if ``data`` has ``layout`` (else None: decode it field by field)."""
+    if len(data) != layout.size or data[:2] != b'\x00\x01' or \
+            data[_HEAD:layout.head_end] != layout.head:
+        return None
+    vals = layout.unpack.unpack_from(data)
+    arrays, i = [], 2
+    for c in layout.counts:
+        if vals[i] != c:
+            return None                  # the same length and names, other array lengths
+        arrays.append(vals[i + 1:i + 1 + c])
+        i += 1 + c
+    return JointStateArrays(vals[0] * NS + vals[1], layout.frame_id, layout.name, *arrays)
 
 
 def decode_joint_state(data: bytes) -> JointStateArrays:
@@ -377,8 +456,16 @@ def decode_joint_state(data: bytes) -> JointStateArrays:
     Return the :class:`JointStateArrays` of a serialized sensor_msgs/JointState.
 
     ValueError (with the byte offset) when the bytes are not one. The lengths of the arrays
-    are the message's: the caller judges them (``messages.joint_values``).
+    are the message's: the caller judges them (``messages.joint_values``). A stream repeats
+    its frame_id, names and array lengths: a message with the bytes of the last one's up to
+    the end of the names, its length and its counts is read in one unpack.
     """
+    global _last_layout
+    layout = _last_layout
+    if layout is not None:
+        js = _decode_as_last(data, layout)
+        if js is not None:
+            return js
     r = _Reader(data)
     sec = r.i32('header.stamp.sec')
     nsec = r.u32('header.stamp.nanosec')
@@ -386,12 +473,10 @@ def decode_joint_state(data: bytes) -> JointStateArrays:
     m = r.u32('name')
     if m > (len(r.data) - r.o) // 5:               # each name: its length and a NUL
         raise ValueError(f'name has {m} entries for {len(r.data) - r.o} bytes')
-    global _last_names
-    start, (block, names) = r.o, _last_names   # (one read: another thread may replace it)
-    if m == len(names) and block and r.data[start:start + len(block)] == block:
-        r.o += len(block)                           # a stream's names: the same every time
-    else:
-        names = tuple(r.string(f'name[{i}]') for i in range(m))
-        _last_names = (bytes(r.data[start:r.o]), names)
-    return JointStateArrays(sec * NS + nsec, frame, names, _read_doubles(r, 'position'),
-                            _read_doubles(r, 'velocity'), _read_doubles(r, 'effort'))
+    names = tuple(r.string(f'name[{i}]') for i in range(m))
+    head_end = r.o
+    js = JointStateArrays(sec * NS + nsec, frame, names, _read_doubles(r, 'position'),
+                          _read_doubles(r, 'velocity'), _read_doubles(r, 'effort'))
+    _last_layout = _layout_of(len(data), data, head_end, frame, names,
+                              (len(js.position), len(js.velocity), len(js.effort)))
+    return js
