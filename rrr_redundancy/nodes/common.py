@@ -26,6 +26,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_policy_name_from_kind, QoSProfile,
                        ReliabilityPolicy)
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from .dds_profile import use_suite_profile
 from .params_file import check_params_files
@@ -372,7 +373,9 @@ def spin_nodes(nodes, args=None):
     Spin nodes until SIGINT/SIGTERM in the executor of :func:`executor_kind`.
 
     The EventsExecutor does not wake on rclpy's signal handling: with it, our own handlers
-    set a flag that the spin loop checks every 0.1 s.
+    set a flag that the spin loop checks every 0.1 s. Between two checks the executor runs
+    every event that comes, without returning to Python (``spin_once`` returns after each
+    one: about 20 us of a core more per event here).
     """
     events = executor_kind() == 'events'
     stop = []
@@ -385,9 +388,10 @@ def spin_nodes(nodes, args=None):
     for n in nodes:
         executor.add_node(n)
     try:
-        if events:
+        if events:      # (in C++ for 0.1 s at a time, not back in Python at every event)
+            never = Future()
             while not stop and rclpy.ok():
-                executor.spin_once(timeout_sec=0.1)
+                executor.spin_until_future_complete(never, timeout_sec=0.1)
         else:
             executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
