@@ -385,14 +385,18 @@ def test_manager_stalled_at_the_start_holds_then_resumes(suite):
     session, group = suite
     _start_and_wait_for(session, 'done')                    # a first run: the manager is done
     pid = group.procs[group.names.index('redundancy_manager')].pid
+    from std_srvs.srv import Trigger
     os.kill(pid, signal.SIGSTOP)
     try:
         session.mon.rec.clear()
-        ok, msg = session.start()
-        assert ok, msg
+        # the stall is 0.8 s however long the start's answer takes (it once took 2.7 s,
+        # and a 3.5 s stall is another case: the manager's /joint_states watchdog faults)
+        answer = session.mon.start_client.call_async(Trigger.Request())
         session.spin_for(0.8)                               # > manager_timeout (0.5 s)
     finally:
         os.kill(pid, signal.SIGCONT)
+    session.spin_until(answer.done, 10.0, 'the start to answer')
+    assert answer.result().success, answer.result().message
     try:
         session.spin_until(lambda: session.mon.planner_state == 'done', 30.0,
                            'the run to complete after the stall')

@@ -567,6 +567,40 @@ def test_a_replayed_start_does_not_clear_the_fault_of_a_late_manager(setup, chun
     assert any('fault cleared by a new start' in line for line in ex.log)
 
 
+def test_a_start_made_before_a_watchdog_fault_does_not_clear_it(setup):
+    # a manager stopped 3.5 s just as the operator started a run reads the start's chunk
+    # and state, then its watchdog (no /joint_states for 3.5 s), then the planner's
+    # states again: the start came before the fault and must not clear it (the planner
+    # holds for the fault, and would wait forever for the manager's reset); a start made
+    # after the fault does
+    mech, act, traj = setup
+    ex = PlanExecutor(mech, act, 'discrete')
+    ex.set_trajectory(traj)
+    ex.on_measured(0.0, 0.0, 0)
+    ex.on_commanded_end(None, 0)
+    core = PlannerCore(traj)
+    core.start(100 * MS)
+    chunk = core.chunk(100 * MS)
+    wake = 3600 * MS
+    ex.on_chunk(chunk, wake)
+    ex.on_planner_state('waiting_at_vertex 0', wake)
+    assert ex.phase not in ('fault', 'idle'), ex.phase
+    ex.check_watchdogs(wake + 50 * MS)
+    assert ex.phase == 'fault' and ex.fault.startswith('no /joint_states'), ex.fault
+    ex.on_measured(0.0, 0.0, wake + 60 * MS)
+    ex.on_planner_state('held 0', wake + 70 * MS)
+    ex.on_planner_state('waiting_at_vertex 0', wake + 80 * MS)
+    ex.on_chunk(chunk, wake + 90 * MS)
+    assert ex.phase == 'fault', ex.phase
+    assert any('a start from before the fault does not clear it' in line for line in ex.log)
+    new = PlannerCore(traj)                      # the operator starts again
+    new.start(wake + 500 * MS)
+    fresh = new.chunk(wake + 500 * MS)
+    ex.on_chunk(fresh, wake + 500 * MS)
+    ex.on_planner_state(new.state_at(int(fresh.t_ns[-1])), wake + 501 * MS)
+    assert ex.phase != 'fault' and ex.fault is None, ex.fault
+
+
 def test_a_refused_grant_is_not_asked_again_at_once(setup):
     mech, act, traj = setup
     ex = PlanExecutor(mech, act, 'continuous')

@@ -212,6 +212,7 @@ class PlanExecutor:
         self.dirty = False                       # delta changed: republish (republish())
         self.start_checked = False               # the first chunk checked (mid-run?)
         self.start_in_fault = False              # a start shown while in fault, to clear it
+        self.fault_ns: Optional[int] = None      # when a watchdog raised the fault (ns)
         self.plan_request: Optional[PlanRequest] = None   # filed, not answered yet
         self._request_id = 0
         # verified answers by (strategy, start segment, delta): a plan depends on nothing
@@ -361,10 +362,11 @@ class PlanExecutor:
         if self.plan_request is not None:
             self.plan_done(compute(self.plan_request), now_ns)
 
-    def _fault(self, reason: str):
+    def _fault(self, reason: str, now_ns: Optional[int] = None):
         self.phase = 'fault'
         self.start_in_fault = False      # (a start seen during the fault clears it)
         self.fault = reason
+        self.fault_ns = now_ns           # (a start that began before it does not clear it)
         self.want_grant = None
         self.want_resume = self.recovering = False
         self._then = None                        # an answer still to come is only kept
@@ -382,7 +384,7 @@ class PlanExecutor:
                 (now_ns - max(self.arrival_ns, self.move.end_ns if self.move else 0)) * 1e-9 \
                 > self.settle_timeout:
             self._fault(f'delta did not settle at {self.target:.5f} m within '
-                        f'{self.settle_timeout:g} s at vertex {self.vertex}')
+                        f'{self.settle_timeout:g} s at vertex {self.vertex}', now_ns)
             return
         if self.phase not in ('approaching', 'planning', 'reconfiguring', 'settling', 'moving'):
             self.watch_sent_from = None
@@ -391,11 +393,11 @@ class PlanExecutor:
                                     ('planner trajectory', self.chunk_ns, self.planner_timeout)):
             age = math.inf if last is None else (now_ns - last) * 1e-9
             if age > timeout:
-                self._fault(f'no {name} for {age:.3f} s (timeout {timeout:g} s)')
+                self._fault(f'no {name} for {age:.3f} s (timeout {timeout:g} s)', now_ns)
                 return
         why = self._kinematics_lapse(now_ns)
         if why:
-            self._fault(why)
+            self._fault(why, now_ns)
 
     def _kinematics_lapse(self, now_ns: int) -> Optional[str]:
         """
@@ -713,6 +715,12 @@ class PlanExecutor:
                 # judged again when the next chunk comes (on_chunk)
                 return
             self.start_in_fault = False
+            if self.fault_ns is not None and int(self.future.t_ns[0]) < self.fault_ns:
+                # a start made before the fault, read only after it (a stalled manager's
+                # queue): the fault is the news, and it holds until a reset or a new start
+                self.log.append(f'a start from before the fault does not clear it: '
+                                f'{self.fault}')
+                return
             self.log.append(f'fault cleared by a new start: {self.fault}')
             self.phase, self.fault, self.plan, self.segplans = 'idle', None, None, {}
         if self.phase == 'fault' or self.trajectory is None or self.measured is None:
