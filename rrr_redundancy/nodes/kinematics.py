@@ -361,8 +361,10 @@ class Kinematics(ParamNode):
         A reading that tracks the command in effect clears it. One that does not, of a
         robot at rest after the trajectory in effect ended (what kinematics sent did not
         all reach the actuators: dropped, or stopped by the hardware interface), clears it
-        too: kinematics then holds where the robot is measured (sent to the controller, and
-        its commanded end), so that what follows starts there.
+        too, and so does one at rest when kinematics forgot what it sent (nothing
+        subscribed for a while: a hardware interface stopped beyond the lease): kinematics
+        then holds where the robot is measured (sent to the controller, and its commanded
+        end), so that what follows starts there.
         """
         now = self.now_ns()
         response.success = False
@@ -400,7 +402,7 @@ class Kinematics(ParamNode):
             self.feedback.clear()
             why = self.feedback.check(r.stamp_ns, r.position, None if cmd is None else cmd[1])
             self.feedback.clear()
-            if why and self.at_rest(r, now):
+            if (why or cmd is None) and self.at_rest(r, now):   # (None: forgotten)
                 self.hold_measured(r, now)
                 why = ''
             if why:

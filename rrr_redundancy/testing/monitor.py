@@ -39,10 +39,15 @@ RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 
 
 class Monitor(Node):
-    """Record the topics of a run."""
+    """
+    Record the topics of a run.
+
+    ``record_commands``: also the actuator trajectories in effect, from ``commands_topic``
+    (kinematics' output; the JTC's topic to record what a hardware interface forwards).
+    """
 
     def __init__(self, name='rrr_monitor', record_measured=True, record_commands=False,
-                 **kwargs):
+                 commands_topic='actuator_trajectory', **kwargs):
         super().__init__(name, **kwargs)
         self.rec = Recording()
         self.recording = False
@@ -60,9 +65,8 @@ class Monitor(Node):
         if record_measured:
             sub(PoseStamped, 'ee_pose_measured', self.on_measured, RECORD_QOS)
             sub(JointState, 'joint_states', self.on_joints, RECORD_QOS)
-        if record_commands:
-            sub(JointTrajectory, 'actuator_trajectory', self.on_actuators, RECORD_QOS,
-                raw=True)
+        if record_commands:            # (the JTC's topic when a hardware interface forwards)
+            sub(JointTrajectory, commands_topic, self.on_actuators, RECORD_QOS, raw=True)
         sub(String, 'trajectory_planner/state', self.on_planner_state, LATCHED_QOS)
         sub(String, 'redundancy_manager/state', self.on_manager_state, LATCHED_QOS)
         sub(DiagnosticArray, 'diagnostics', self.on_diagnostics, 50)
