@@ -25,6 +25,9 @@ soak), and reads everything else from /diagnostics. Prints a Markdown table of
 Run: ``.venv/bin/python benchmarks/bench_nodes.py [--seconds 60] [--strategies discrete
 continuous] [--set trajectory_planner.publish_rate_hz=20.0 ...]`` (LOCALHOST discovery and
 a random ROS_DOMAIN_ID unless set); ``--set`` gives one node a parameter, to compare.
+``--json FILE`` also writes the figures, with the commit, the machine and the time;
+``--render FILE`` prints the tables of such a file again (the docs' tables of a committed
+run in ``benchmarks/results/`` are that text).
 """
 
 import argparse
@@ -70,11 +73,9 @@ def _callbacks(mon, node):
     return parse_callback_cpu(_diag(mon, node, 'callback_cpu', ''))
 
 
-def _print_callbacks(cpu, calls0, calls, wall):
-    """Print where each process's CPU goes: its callbacks, and the rest."""
-    print('\n| process | callback: rate [Hz], CPU per call [ms], CPU [% of a core] | in '
-          'callbacks [%] | rest: executor and middleware threads [%] |')
-    print('|---|---|---:|---:|')
+def _callback_rows(cpu, calls0, calls, wall):
+    """Return where each process's CPU goes: {node: {callbacks, in_callbacks, rest}}."""
+    out = {}
     for n in NODES:
         rows = []
         for name, (k, ms) in calls[n].items():
@@ -83,9 +84,74 @@ def _print_callbacks(cpu, calls0, calls, wall):
                 rows.append((ms - ms0, name, (k - k0) / wall, (ms - ms0) / (k - k0)))
         rows.sort(reverse=True)
         total = sum(r[0] for r in rows) / wall / 10.0
-        text = '; '.join(f'{name} {hz:.0f}, {per:.2f}, {ms / wall / 10.0:.1f}'
-                         for ms, name, hz, per in rows[:5])
-        print(f'| {n} | {text} | {total:.1f} | {cpu[n] - total:.1f} |')
+        out[n] = {'callbacks': [[name, hz, per, ms / wall / 10.0]
+                                for ms, name, hz, per in rows[:5]],
+                  'in_callbacks': total, 'rest': cpu[n] - total}
+    return out
+
+
+def tables(f: dict) -> str:
+    """
+    Return the Markdown tables of the figures ``f`` (as written by ``--json``).
+
+    ``bench_nodes.py --render FILE.json`` prints them again from a file: the docs' tables of
+    a committed run are this text (test/test_docs_benchmarks.py checks it).
+    """
+    cpu = f['cpu_percent']
+    lines = [f"Node suite, trajectory plane: {f['runs']} runs of t_I ({f['duration']:g} s "
+             f"motion; {', '.join(f['strategies'])}) back to back in {f['seconds']:.0f} s, "
+             f"one process per node; {f['machine']}; commit {f['commit']}, "
+             f"{f['utc']} UTC.", '',
+             '| process | CPU [% of a core] | memory growth [MB] |', '|---|---:|---:|']
+    for n in (*NODES, 'idle rclpy node'):
+        lines.append(f"| {n} | {cpu[n]:.1f} | {f['rss_growth_mb'][n]:+.1f} |")
+    lines += [f"| **the four nodes** | **{f['cpu_percent_nodes']:.1f}** | |", '',
+              '| process | callback: rate [Hz], CPU per call [ms], CPU [% of a core] | in '
+              'callbacks [%] | rest: executor and middleware threads [%] |',
+              '|---|---|---:|---:|']
+    for n in NODES:
+        c = f['where'][n]
+        text = '; '.join(f'{name} {hz:.0f}, {per:.2f}, {share:.1f}'
+                         for name, hz, per, share in c['callbacks'])
+        lines.append(f"| {n} | {text} | {c['in_callbacks']:.1f} | {c['rest']:.1f} |")
+    r, lost, lead = f['refused'], f['not_received'], f['lead_ms']
+    lines += ['', '| runs | faults | refused: manager / kinematics / mock | not received: '
+              'kinematics / mock | samples dropped by the manager | mock limit events | '
+              'late at the mock | lead p1 / p50 / min [ms] |',
+              '|---:|---:|---|---|---:|---:|---:|---|',
+              f"| {f['runs']} | {f['faults']} | {r['manager']} / {r['kinematics']} / "
+              f"{r['mock']} | {lost['kinematics']} / {lost['mock']} | "
+              f"{f['dropped_samples']} | {f['limit_events']} | {f['late']} | "
+              f"{lead['p1']:.1f} / {lead['p50']:.1f} / {lead['min']:.1f} |"]
+    return '\n'.join(lines) + '\n'
+
+
+def _machine() -> str:
+    """Return the cores and the CPU model of this machine."""
+    model = ''
+    try:
+        with open('/proc/cpuinfo', encoding='utf-8') as fh:
+            for line in fh:
+                if line.startswith('model name'):
+                    model = ' '.join(line.split(':', 1)[1].split())
+                    break
+    except OSError:
+        pass
+    return f'{os.cpu_count()} cores' + (f' ({model})' if model else '')
+
+
+def _commit() -> str:
+    """Return the short commit of this checkout, with ``+changes`` if it has any."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    try:
+        rev = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], cwd=here, text=True,
+                             capture_output=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(['git', 'status', '--porcelain', '--untracked-files=no'],
+                               cwd=here, text=True, capture_output=True,
+                               timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return 'unknown'
+    return (rev or 'unknown') + ('+changes' if dirty else '')
 
 
 def main(argv=None):
@@ -96,11 +162,18 @@ def main(argv=None):
     p.add_argument('--strategies', nargs='+',
                    default=['discrete', 'continuous', 'semi_continuous_optimal'])
     p.add_argument('--json', help='also write the figures to this JSON file')
+    p.add_argument('--render', metavar='FILE.json',
+                   help='print the tables of a run written by --json, and run nothing')
     p.add_argument('--set', action='append', default=[], metavar='NODE.NAME=VALUE',
                    help='a parameter of one node (a YAML value), e.g. '
                         'trajectory_planner.publish_rate_hz=10; repeatable')
     args = p.parse_args(argv)
+    if args.render:
+        with open(args.render, encoding='utf-8') as fh:
+            print(tables(json.load(fh)), end='')
+        return 0
     local_ros_environment('bench-nodes-log-')
+    utc = time.strftime('%Y-%m-%d %H:%M', time.gmtime())
 
     from bench_monitor import LeanMonitor
     import rclpy
@@ -194,32 +267,26 @@ def main(argv=None):
 
     def d(node, key):
         return _diag(mon, node, key)
-    print(f'## Node suite, trajectory plane: {runs} runs of t_I ({args.duration:g} s motion; '
-          f'{", ".join(args.strategies)}) back to back in {wall:.0f} s, one process per '
-          f'node ({os.cpu_count()} cores)\n')
-    print('| process | CPU [% of a core] | memory growth [MB] |')
-    print('|---|---:|---:|')
-    for n in (*NODES, 'idle rclpy node'):
-        print(f'| {n} | {cpu[n]:.1f} | {rss[n]:+.1f} |')
-    print(f'| **the four nodes** | **{sum(cpu[n] for n in NODES):.1f}** | |')
-    _print_callbacks(cpu, calls0, calls, wall)
-    print()
     lost = (int(d('redundancy_manager', 'trajectories_published')) -
             int(d('kinematics', 'trajectories_received')),
             int(d('kinematics', 'trajectories_published')) -      # stops included
             int(d('mock_driver', 'trajectories_received')))
-    print('| runs | faults | refused: manager / kinematics / mock | not received: kinematics / '
-          'mock | samples dropped by the manager | mock limit events | late at the mock '
-          '| lead p1 / p50 / min [ms] |')
-    print('|---:|---:|---|---|---:|---:|---:|---|')
-    print(f'| {runs} | {faults} | {d("redundancy_manager", "refused_trajectories")} / '
-          f'{d("kinematics", "refused")} / {d("mock_driver", "trajectories_rejected")} | '
-          f'{lost[0]} / {lost[1]} | '
-          f'{d("redundancy_manager", "dropped_samples")} | {d("mock_driver", "limit_events")} '
-          f'| {d("mock_driver", "late")} | {float(d("mock_driver", "lead_ms_p1")):.1f} / '
-          f'{float(d("mock_driver", "lead_ms_p50")):.1f} / '
-          f'{float(d("mock_driver", "lead_ms_min")):.1f} |')
-    print(f"\ntrajectories: planner {d('trajectory_planner', 'trajectories_published')}, manager "
+    figures = {
+        'commit': _commit(), 'utc': utc, 'machine': _machine(), 'duration': args.duration,
+        'strategies': list(args.strategies), 'set': list(args.set),
+        'runs': runs, 'faults': faults, 'seconds': wall, 'cpu_percent': cpu,
+        'cpu_percent_nodes': sum(cpu[n] for n in NODES), 'rss_growth_mb': rss,
+        'where': _callback_rows(cpu, calls0, calls, wall),
+        'refused': {'manager': int(d('redundancy_manager', 'refused_trajectories')),
+                    'kinematics': int(d('kinematics', 'refused')),
+                    'mock': int(d('mock_driver', 'trajectories_rejected'))},
+        'not_received': {'kinematics': lost[0], 'mock': lost[1]},
+        'dropped_samples': int(d('redundancy_manager', 'dropped_samples')),
+        'limit_events': int(d('mock_driver', 'limit_events')),
+        'late': int(d('mock_driver', 'late')),
+        'lead_ms': {k: float(d('mock_driver', f'lead_ms_{k}')) for k in ('p1', 'p50', 'min')}}
+    print('## ' + tables(figures))
+    print(f"trajectories: planner {d('trajectory_planner', 'trajectories_published')}, manager "
           f"{d('redundancy_manager', 'trajectories_received')} received / "
           f"{d('redundancy_manager', 'trajectories_published')} published, kinematics "
           f"{d('kinematics', 'trajectories_received')} received / "
@@ -228,18 +295,6 @@ def main(argv=None):
     print('\nCounts are over the whole life of the nodes (the warm-up runs included); CPU and '
           'memory over the loop only.')
     if args.json:
-        figures = {
-            'runs': runs, 'faults': faults, 'seconds': wall, 'cpu_percent': cpu,
-            'cpu_percent_nodes': sum(cpu[n] for n in NODES), 'rss_growth_mb': rss,
-            'refused': {'manager': int(d('redundancy_manager', 'refused_trajectories')),
-                        'kinematics': int(d('kinematics', 'refused')),
-                        'mock': int(d('mock_driver', 'trajectories_rejected'))},
-            'not_received': {'kinematics': lost[0], 'mock': lost[1]},
-            'dropped_samples': int(d('redundancy_manager', 'dropped_samples')),
-            'limit_events': int(d('mock_driver', 'limit_events')),
-            'late': int(d('mock_driver', 'late')),
-            'lead_ms': {k: float(d('mock_driver', f'lead_ms_{k}'))
-                        for k in ('p1', 'p50', 'min')}}
         with open(args.json, 'w', encoding='utf-8') as fh:
             json.dump(figures, fh, indent=1)
     return 0
