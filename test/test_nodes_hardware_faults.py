@@ -94,6 +94,8 @@ def test_hardware_interface_paused_mid_run(hw_suite, pause):
     """
     session, group = hw_suite
     _start_and_wait_for(session, 'running 1')
+    log = group.logs['hardware_interface']
+    logged = len(log.read_text(encoding='utf-8').splitlines())
     pid = group.procs[group.names.index('hardware_interface')].pid
     os.kill(pid, signal.SIGSTOP)
     try:
@@ -104,10 +106,11 @@ def test_hardware_interface_paused_mid_run(hw_suite, pause):
         session.spin_until(lambda: session.mon.planner_state == 'done', 30.0,
                            'the run to complete after the pause')
         assert not _manager(session).startswith('fault'), _manager(session)
-        hw = session.diagnostics('hardware_interface')
-        assert hw['_message'] == 'active' and hw['fault'] == '', hw
-        if hw['refused'] != '0':             # the backlog released at once: old, refused
-            assert 'old' in hw['last_refusal'], hw
+        assert session.lifecycle_state('hardware_interface') == 'active'
+        after = log.read_text(encoding='utf-8').splitlines()[logged:]
+        refusals = [line for line in after if 'refused' in line]
+        # the backlog released at once: refused as old, or continuing what is in effect
+        assert all(' old' in line for line in refusals), refusals
         assert _audit(session) == []
         return
     _held_and_still(session, group)

@@ -424,12 +424,16 @@ class Kinematics(ParamNode):
                     and (end is None or end <= now))
 
     def hold_measured(self, r, now: int):
-        """Hold where reading ``r`` says the robot is: send it, as the commanded end."""
+        """Hold where reading ``r`` says the robot is: send it, and say it is the commanded end."""
         t0 = grid_ceil(now + self.lead_ns, 1_000_000)
         t = t0 + 1_000_000 * np.arange(101, dtype=np.int64)
         self.gate.published.add(t, np.repeat(np.asarray(r.position)[None, :], len(t), axis=0))
         self.sender.forget()
         self.send(now, force=True)
+        # the controller holds there whether or not this went out (the robot stands there
+        # at rest, and nothing subscribes yet when a controller just came back): said so
+        self.end_pub.publish(joint_state_bytes(JOINT_NAMES, r.position, np.zeros(4),
+                                               stamp_ns=int(t[-1])))
         at = [round(float(x), 6) for x in r.position]
         self.get_logger().info(f'reset: the robot at rest at {at}, away from what was sent; '
                                f'it holds there')
