@@ -32,22 +32,35 @@ def _mock_params():
     return mock_params(traj)
 
 
-@pytest.fixture
-def suite(ros_context, tmp_path):
-    """Start the four nodes (own group per test); yield (session, group)."""
+def running_suite(ros_context, tmp_path, start, ready=None, **monitor_options):
+    """
+    Yield (session, group) of nodes started by ``start(group)``; stop them at the end.
+
+    A group of its own per test, a monitor recording the commands; ``ready(session)`` runs
+    before the wait for the streams. For the fixtures (``yield from``).
+    """
     from rrr_redundancy.testing.processes import ProcessGroup
     group = ProcessGroup(log_dir=str(tmp_path / 'logs'))
     session = None
     try:
-        start_suite(group, DURATION, MANAGER)
-        session = make_session(ros_context, group, name='fault_monitor',
-                               record_commands=True)
+        start(group)
+        session = make_session(ros_context, group, record_commands=True, **monitor_options)
+        if ready is not None:
+            ready(session)
         session.wait_ready(timeout=30.0)
         yield session, group
     finally:
         if session is not None:
             close_session(session)
         group.stop()
+
+
+@pytest.fixture
+def suite(ros_context, tmp_path):
+    """Start the four nodes (own group per test); yield (session, group)."""
+    yield from running_suite(ros_context, tmp_path,
+                             lambda group: start_suite(group, DURATION, MANAGER),
+                             name='fault_monitor')
 
 
 def _now(session):
@@ -129,6 +142,32 @@ def _still_tl(timeline, since_ns):
     t, v = timeline.t_ns, timeline.values
     v = v[t >= since_ns]
     return 0.0 if len(v) < 2 else float(np.max(np.abs(v - v[0])))
+
+
+def held_and_still(session, group, fault_within: float, then=None):
+    """
+    Wait for the manager's fault and the planner's hold; check 1 s of standing still.
+
+    ``fault_within`` s for the fault, 10 s for the hold; ``then()`` runs before the checks.
+    After 1 s for the stops and the mock's catch-up to end, for 1 s the measured positions
+    and the commands in effect are constant (1e-12), and the manager is still in fault.
+    """
+    try:
+        session.spin_until(lambda: _manager(session).startswith('fault'), fault_within,
+                           'the manager fault')
+        session.spin_until(lambda: (session.mon.planner_state or '').startswith(
+            ('held', 'waiting_at_vertex')), 10.0, 'the planner held')
+    except TimeoutError as exc:
+        raise AssertionError(f'{exc}\n{group.tail(20)}') from None
+    if then is not None:
+        then()
+    session.spin_for(1.0)                      # (stops and the mock's catch-up end)
+    t0 = _now(session)
+    session.spin_for(1.0)
+    rec = session.mon.rec
+    assert _still(rec.positions, t0) <= 1e-12                  # the robot stands ...
+    assert _still_tl(rec.commands, t0) <= 1e-12                # ... and is told to
+    assert _manager(session).startswith('fault'), _manager(session)
 
 
 def test_no_run_starts_before_kinematics_subscribes(ros_context, tmp_path):
@@ -550,21 +589,7 @@ def test_node_paused_mid_run(suite, node, pause):
             assert _audit(session) == []
             assert session.diagnostics('mock_driver').get('limit_events') == '0'
             return
-    try:
-        session.spin_until(lambda: _manager(session).startswith('fault'), 5.0,
-                           'the manager fault')
-        session.spin_until(lambda: (session.mon.planner_state or '').startswith(
-            ('held', 'waiting_at_vertex')), 10.0, 'the planner held')
-    except TimeoutError as exc:
-        raise AssertionError(f'{exc}\n{group.tail(20)}') from None
-    if pause > 3.0:
-        _matched_again(session, _now(session))
-    session.spin_for(1.0)                      # (stops and the mock's catch-up end)
-    t0 = _now(session)
-    session.spin_for(1.0)
-    rec = session.mon.rec
-    assert _still(rec.positions, t0) <= 1e-12                  # the robot stands ...
-    assert _still_tl(rec.commands, t0) <= 1e-12                # ... and is told to
-    assert _manager(session).startswith('fault'), _manager(session)
+    held_and_still(session, group, 5.0, (lambda: _matched_again(session, _now(session)))
+                   if pause > 3.0 else None)
     _finish_after_reset(session, group)
     assert _audit(session) == []

@@ -13,10 +13,10 @@ documented resets resume the run.
 import os
 import signal
 
-from conftest import close_session, make_session
 import pytest
-from test_nodes_faults import (_audit, _finish_after_reset, _manager, _now, _start_and_wait_for,
-                               _still, _still_tl, DURATION, MANAGER)
+from test_nodes_faults import (_audit, _finish_after_reset, _manager, _mock_params, _now,
+                               _start_and_wait_for, _still_tl, DURATION, held_and_still,
+                               MANAGER, running_suite)
 
 JTC_TOPIC = 'joint_trajectory_controller/joint_trajectory'
 MS = 1_000_000
@@ -25,29 +25,14 @@ MS = 1_000_000
 @pytest.fixture
 def hw_suite(ros_context, tmp_path):
     """Start the five nodes (own group per test), the interface active; yield them."""
-    from conftest import mock_params
-    from rrr_redundancy.config import config_file
-    from rrr_redundancy.testing.processes import ProcessGroup
-    from rrr_redundancy.trajectories import load_trajectories
-    traj = load_trajectories(config_file('trajectories.yaml'), phi=0.0,
-                             duration=DURATION)['t_I']
-    group = ProcessGroup(log_dir=str(tmp_path / 'logs'))
-    session = None
-    try:
-        group.start('mock_driver', mock_params(traj), extra=())    # on the JTC's topic
+    def start(group):
+        group.start('mock_driver', _mock_params(), extra=())    # on the JTC's topic
         group.start('hardware_interface', {'state_timeout': 0.5})
         group.start('kinematics', {})
         group.start('redundancy_manager', {'strategy': 'discrete', **MANAGER})
         group.start('trajectory_planner', {'duration': DURATION})
-        session = make_session(ros_context, group, name='hw_fault_monitor',
-                               record_commands=True, commands_topic=JTC_TOPIC)
-        _activate(session)
-        session.wait_ready(timeout=30.0)
-        yield session, group
-    finally:
-        if session is not None:
-            close_session(session)
-        group.stop()
+    yield from running_suite(ros_context, tmp_path, start, ready=_activate,
+                             name='hw_fault_monitor', commands_topic=JTC_TOPIC)
 
 
 def _activate(session):
@@ -56,24 +41,6 @@ def _activate(session):
         assert session.lifecycle('hardware_interface', 'configure', timeout=30.0)
     session.spin_until(lambda: session.lifecycle('hardware_interface', 'activate'), 30.0,
                        'hardware_interface active')
-
-
-def _held_and_still(session, group):
-    """Wait for the suite to hold in a fault; check the robot stands and is told to, 1 s."""
-    try:
-        session.spin_until(lambda: _manager(session).startswith('fault'), 10.0,
-                           'the manager fault')
-        session.spin_until(lambda: (session.mon.planner_state or '').startswith(
-            ('held', 'waiting_at_vertex')), 10.0, 'the planner held')
-    except TimeoutError as exc:
-        raise AssertionError(f'{exc}\n{group.tail(20)}') from None
-    session.spin_for(1.0)                       # (the stops and the servo's catch-up end)
-    t0 = _now(session)
-    session.spin_for(1.0)
-    rec = session.mon.rec
-    assert _still(rec.positions, t0) <= 1e-12                  # the robot stands ...
-    assert _still_tl(rec.commands, t0) <= 1e-12                # ... and is told to
-    assert _manager(session).startswith('fault'), _manager(session)
 
 
 @pytest.mark.parametrize('pause', [0.2, 1.0, 5.0])
@@ -113,7 +80,7 @@ def test_hardware_interface_paused_mid_run(hw_suite, pause):
         assert all(' old' in line for line in refusals), refusals
         assert _audit(session) == []
         return
-    _held_and_still(session, group)
+    held_and_still(session, group, 10.0)
     if session.lifecycle_state('hardware_interface') != 'active':
         _activate(session)
     _finish_after_reset(session, group)
@@ -133,7 +100,7 @@ def test_hardware_interface_restarted_mid_run(hw_suite):
     session, group = hw_suite
     _start_and_wait_for(session, 'running 1')
     group.kill('hardware_interface')
-    _held_and_still(session, group)
+    held_and_still(session, group, 10.0)
     session.wait_left_graph('hardware_interface')
     group.start('hardware_interface', {'state_timeout': 0.5})
     t0 = _now(session)

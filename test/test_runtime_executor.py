@@ -402,17 +402,22 @@ def test_back_to_back_runs_with_a_strategy_change_between_them(setup, first, sec
     assert act.within_limits(p.task.t_ns * 1e-9, p.task.values[:, 3], tol=1e-6)
 
 
-def _late_manager(setup):
-    """Return (the planner running segment 0, a manager that has seen no state yet)."""
+def _manager_at_rest(setup):
+    """Return a discrete manager with the trajectory, delta measured at 0, nothing sent."""
     mech, act, traj = setup
-    core = PlannerCore(traj)
-    core.start(0)
-    core.continue_(50 * MS)
     ex = PlanExecutor(mech, act, 'discrete')
     ex.set_trajectory(traj)
     ex.on_measured(0.0, 0.0, 0)
     ex.on_commanded_end(None, 0)          # (delta stands as measured)
-    return core, ex
+    return ex
+
+
+def _late_manager(setup):
+    """Return (the planner running segment 0, a manager that has seen no state yet)."""
+    core = PlannerCore(setup[2])
+    core.start(0)
+    core.continue_(50 * MS)
+    return core, _manager_at_rest(setup)
 
 
 def test_a_manager_started_during_a_run_faults_on_the_first_chunk(setup):
@@ -573,11 +578,8 @@ def test_a_start_made_before_a_watchdog_fault_does_not_clear_it(setup):
     # states again: the start came before the fault and must not clear it (the planner
     # holds for the fault, and would wait forever for the manager's reset); a start made
     # after the fault does
-    mech, act, traj = setup
-    ex = PlanExecutor(mech, act, 'discrete')
-    ex.set_trajectory(traj)
-    ex.on_measured(0.0, 0.0, 0)
-    ex.on_commanded_end(None, 0)
+    traj = setup[2]
+    ex = _manager_at_rest(setup)
     core = PlannerCore(traj)
     core.start(100 * MS)
     chunk = core.chunk(100 * MS)
