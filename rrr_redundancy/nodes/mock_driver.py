@@ -164,8 +164,7 @@ class MockDriver(ParamNode):
         self.create_subscription(JointTrajectory, f'{controller}/joint_trajectory',
                                  self.on_trajectory, TRAJECTORY_QOS, raw=True)
         self.create_timer(1.0 / js_rate, self.on_update)
-        if self.markers_rate > 0.0:
-            self.create_timer(1.0 / self.markers_rate, self.publish_markers)
+        self.markers_timer = None              # while /mechanism_markers is watched
         self.create_timer(1.0, self.publish_diagnostics)
         self.create_service(Trigger, '~/reset_statistics', self.on_reset)
         self.apply_parameters([self.get_parameter(n) for n in (
@@ -290,6 +289,7 @@ class MockDriver(ParamNode):
         self.js_pub.publish(self.joint_state(q, stamp))
         if self.updates % WATCH_PERIOD_UPDATES == 0:    # (a graph query: not at every update)
             self.pose_watched = self.pose_pub.get_subscription_count() > 0
+            self.watch_markers()
         self.updates += 1
         if self.pose_watched:             # for people and tests: the FK only while watched
             pose = self.tracker.update(q)
@@ -327,10 +327,22 @@ class MockDriver(ParamNode):
         self.command_acc = np.where(np.isfinite(a), a, 0.0)
         self.tick_ns = int(ticks[-1])
 
+    def watch_markers(self):
+        """
+        Run the markers' timer only while /mechanism_markers has a subscriber.
+
+        A timer costs its wakes even when it builds nothing (benchmarks/bench_rclpy.py).
+        """
+        watched = self.markers_rate > 0.0 and self.marker_pub.get_subscription_count() > 0
+        if watched and self.markers_timer is None:
+            self.markers_timer = self.create_timer(1.0 / self.markers_rate,
+                                                   self.publish_markers)
+        elif not watched and self.markers_timer is not None:
+            self.destroy_timer(self.markers_timer)
+            self.markers_timer = None
+
     def publish_markers(self):
         """Publish links, platform, rail and carriage, coloured by closeness to type 2."""
-        if not self.marker_pub.get_subscription_count():    # nobody looks: nothing built
-            return
         q = self.act.measured()
         self.tracker.update(q)            # (followed from where it was last watched)
         self.marker_pub.publish(mechanism_markers(self.mech, q, self.tracker.pose,
