@@ -18,7 +18,7 @@ idempotent). While no kinematics node subscribes to /task_trajectory (state
 ``waiting_for_kinematics``) nothing is forwarded and a run does not start: what the manager
 sent would go nowhere. On a fault
 it holds the planner (/trajectory_planner/hold); ~/reset (Trigger) leaves the fault (see
-PlanExecutor.reset) and resumes the planner. The state is republished at 20 Hz (a heartbeat
+PlanExecutor.reset) and resumes the planner. The state is republished at 10 Hz (a heartbeat
 the planner watches). Parameter
 ``strategy`` (any name of rrr_redundancy.strategies.STRATEGIES except the offline-only
 discrete_orientation) can be changed at any time: while idle at once, during a run at the
@@ -156,7 +156,7 @@ class RedundancyManager(ParamNode):
         self.in_flight = None
         self.last_state = None
         self.logged = 0
-        self.create_timer(0.05, self.on_timer)
+        self.create_timer(0.1, self.on_timer)
         self.create_timer(1.0, self.publish_diagnostics)
         # planning runs in a worker process, off the data path (and off this process's GIL
         # and heap); the answers are polled by a timer that runs only while a plan is asked

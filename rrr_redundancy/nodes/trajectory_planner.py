@@ -76,7 +76,7 @@ class TrajectoryPlanner(ParamNode):
                                    '/planned_vertices and /ee_pose_setpoint', read_only=True)
         self.manager_dog = Watchdog(self.param(
             'manager_timeout', 0.5, 'with vertex_handshake: hold when /redundancy_manager/'
-            'state (a 20 Hz heartbeat) is silent this long or shows a fault (s)',
+            'state (a 10 Hz heartbeat) is silent this long or shows a fault (s)',
             1e-3, 60.0, tighten='down'))
         self.pose_pub = self.create_publisher(PoseStamped, 'ee_pose_setpoint', STREAM_QOS)
         self.traj_pub = self.create_publisher(JointTrajectory, 'ee_trajectory',
@@ -103,7 +103,7 @@ class TrajectoryPlanner(ParamNode):
         self.manager_state = ''
         self.manager_hold = ''        # the reason of the current episode ('' = none)
         self.manager_held = False     # this node held the motion for it
-        self.create_steady_timer(0.05, self.check_manager)
+        self.create_steady_timer(0.1, self.check_manager)
         self.create_timer(1.0, self.publish_diagnostics)
         self.ready = True
 
