@@ -14,7 +14,11 @@ soak), and reads everything else from /diagnostics. Prints a Markdown table of
   and share, from ``callback_cpu`` in the diagnostics: the executor thread's CPU time in
   each subscription and timer), their sum, and the rest (the executor's and the
   middleware's own threads);
-* resident memory growth of each process from the end of the first run to the end;
+* resident memory growth of each process from the end of the warm-up runs to the end,
+  and per minute;
+* the same per window of the loop (``--window``, 60 s by default, closed at the end of the
+  first run past it): runs, CPU of the four nodes, memory growth of each, trajectories late
+  at the mock;
 * runs completed, faults, and what was lost: task or actuator trajectories refused
   (kinematics, mock), trajectories published by kinematics and not received by the mock,
   samples already past at the manager that no earlier chunk had forwarded, mock limit
@@ -73,6 +77,23 @@ def _callbacks(mon, node):
     return parse_callback_cpu(_diag(mon, node, 'callback_cpu', ''))
 
 
+def _late(mon) -> int:
+    """Return the mock's count of late trajectories so far (its latest diagnostics)."""
+    try:
+        return int(_diag(mon, 'mock_driver', 'late', '0'))
+    except ValueError:
+        return 0
+
+
+def _window(w0, w1, t0) -> dict:
+    """Return the figures of one window between two (time, runs, cpu, rss, late) marks."""
+    wall = w1[0] - w0[0]
+    return {'end_s': w1[0] - t0, 'seconds': wall, 'runs': w1[1] - w0[1],
+            'cpu_percent_nodes': sum(100.0 * (w1[2][n] - w0[2][n]) / wall for n in NODES),
+            'rss_growth_mb': {n: w1[3][n] - w0[3][n] for n in NODES},
+            'late': w1[4] - w0[4]}
+
+
 def _callback_rows(cpu, calls0, calls, wall):
     """Return where each process's CPU goes: {node: {callbacks, in_callbacks, rest}}."""
     out = {}
@@ -102,10 +123,14 @@ def tables(f: dict) -> str:
              f"motion; {', '.join(f['strategies'])}) back to back in {f['seconds']:.0f} s, "
              f"one process per node; {f['machine']}; commit {f['commit']}, "
              f"{f['utc']} UTC.", '',
-             '| process | CPU [% of a core] | memory growth [MB] |', '|---|---:|---:|']
+             '| process | CPU [% of a core] | memory growth [MB] | per minute [MB] |',
+             '|---|---:|---:|---:|']
+    per_minute = f.get('rss_growth_mb_per_minute') or {
+        n: 60.0 * v / f['seconds'] for n, v in f['rss_growth_mb'].items()}
     for n in (*NODES, 'idle rclpy node'):
-        lines.append(f"| {n} | {cpu[n]:.1f} | {f['rss_growth_mb'][n]:+.1f} |")
-    lines += [f"| **the four nodes** | **{f['cpu_percent_nodes']:.1f}** | |", '',
+        lines.append(f"| {n} | {cpu[n]:.1f} | {f['rss_growth_mb'][n]:+.1f} | "
+                     f'{per_minute[n]:+.2f} |')
+    lines += [f"| **the four nodes** | **{f['cpu_percent_nodes']:.1f}** | | |", '',
               '| process | callback: rate [Hz], CPU per call [ms], CPU [% of a core] | in '
               'callbacks [%] | rest: executor and middleware threads [%] |',
               '|---|---|---:|---:|']
@@ -123,6 +148,14 @@ def tables(f: dict) -> str:
               f"{r['mock']} | {lost['kinematics']} / {lost['mock']} | "
               f"{f['dropped_samples']} | {f['limit_events']} | {f['late']} | "
               f"{lead['p1']:.1f} / {lead['p50']:.1f} / {lead['min']:.1f} |"]
+    if f.get('windows'):
+        short = ('planner', 'manager', 'kinematics', 'mock')
+        lines += ['', '| window [s] | runs | CPU, the four nodes [%] | memory growth [MB]: '
+                  + ' / '.join(short) + ' | late at the mock |', '|---|---:|---:|---|---:|']
+        for w in f['windows']:
+            g = ' / '.join(f"{w['rss_growth_mb'][n]:+.1f}" for n in NODES)
+            lines.append(f"| {w['end_s'] - w['seconds']:.0f}-{w['end_s']:.0f} | {w['runs']} | "
+                         f"{w['cpu_percent_nodes']:.1f} | {g} | {w['late']} |")
     return '\n'.join(lines) + '\n'
 
 
@@ -159,6 +192,8 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     p.add_argument('--seconds', type=float, default=60.0, help='length of the loop (s)')
     p.add_argument('--duration', type=float, default=1.5, help='motion time of t_I (s)')
+    p.add_argument('--window', type=float, default=60.0,
+                   help='length of the windows reported one by one (s)')
     p.add_argument('--strategies', nargs='+',
                    default=['discrete', 'continuous', 'semi_continuous_optimal'])
     p.add_argument('--json', help='also write the figures to this JSON file')
@@ -233,10 +268,18 @@ def main(argv=None):
         cpu0 = {n: _tree_cpu(pid) for n, pid in pids.items()}
         rss0 = {n: rss_mb(pid) for n, pid in pids.items()}
         t0 = time.monotonic()
+        windows = []
+        w0 = (t0, runs, cpu0, rss0, _late(mon))
         i = 0
         while time.monotonic() - t0 < args.seconds:
             one_run(args.strategies[i % len(args.strategies)])
             i += 1
+            now = time.monotonic()
+            if now - w0[0] >= args.window or now - t0 >= args.seconds:
+                w = (now, runs, {n: _tree_cpu(pid) for n, pid in pids.items()},
+                     {n: rss_mb(pid) for n, pid in pids.items()}, _late(mon))
+                windows.append(_window(w0, w, t0))
+                w0 = w
         wall = time.monotonic() - t0
         cpu = {n: 100.0 * (_tree_cpu(pid) - cpu0[n]) / wall for n, pid in pids.items()}
         calls = {n: _callbacks(mon, n) for n in NODES}
@@ -276,6 +319,8 @@ def main(argv=None):
         'strategies': list(args.strategies), 'set': list(args.set),
         'runs': runs, 'faults': faults, 'seconds': wall, 'cpu_percent': cpu,
         'cpu_percent_nodes': sum(cpu[n] for n in NODES), 'rss_growth_mb': rss,
+        'rss_growth_mb_per_minute': {n: 60.0 * v / wall for n, v in rss.items()},
+        'windows': windows,
         'where': _callback_rows(cpu, calls0, calls, wall),
         'refused': {'manager': int(d('redundancy_manager', 'refused_trajectories')),
                     'kinematics': int(d('kinematics', 'refused')),
