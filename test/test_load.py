@@ -4,9 +4,12 @@ The node benchmark's CI version: 30 s of back-to-back runs, every node its own p
 Runs ``benchmarks/bench_nodes.py --seconds 30`` (the soak runs it for 10 minutes, see
 docs/reliability.md) and allows no loss at all: no fault, nothing refused by the manager,
 kinematics or the mock, every trajectory published reached its subscriber, no sample dropped
-as already past, the mock never beyond its actuator limits, and the resident memory of each
-node grows by at most 5 MB. CPU and lead times are figures, printed, not asserted: they are
-the benchmark's to judge (docs/nodes.md).
+as already past, the mock never beyond its actuator limits. It bounds the lead time: its p1
+above zero (at most one trajectory in a hundred arrives at the mock after its first point;
+the soak counts them, docs/reliability.md), and the resident memory of each node: at most
+5 MB of growth over the loop and 2 MB per minute (the soak grows 0.1 MB per minute; keeping
+one 1.5 s trajectory of every run, 144 kB of samples, would be 4 MB per minute). CPU is a
+figure, printed, not asserted: it is the benchmark's to judge (docs/nodes.md).
 """
 
 import json
@@ -38,3 +41,5 @@ def test_thirty_seconds_back_to_back_lose_nothing(tmp_path):
     assert res['limit_events'] == 0, report
     nodes = ('trajectory_planner', 'redundancy_manager', 'kinematics', 'mock_driver')
     assert all(res['rss_growth_mb'][n] <= 5.0 for n in nodes), report
+    assert all(res['rss_growth_mb_per_minute'][n] <= 2.0 for n in nodes), report
+    assert res['lead_ms']['p1'] > 0.0, report
