@@ -209,6 +209,7 @@ def main(argv=None):
         return 0
     local_ros_environment('bench-nodes-log-')
     utc = time.strftime('%Y-%m-%d %H:%M', time.gmtime())
+    commit = _commit()          # (at the start: the code the nodes run, whatever changes later)
 
     from bench_monitor import LeanMonitor
     import rclpy
@@ -315,7 +316,7 @@ def main(argv=None):
             int(d('kinematics', 'trajectories_published')) -      # stops included
             int(d('mock_driver', 'trajectories_received')))
     figures = {
-        'commit': _commit(), 'utc': utc, 'machine': _machine(), 'duration': args.duration,
+        'commit': commit, 'utc': utc, 'machine': _machine(), 'duration': args.duration,
         'strategies': list(args.strategies), 'set': list(args.set),
         'runs': runs, 'faults': faults, 'seconds': wall, 'cpu_percent': cpu,
         'cpu_percent_nodes': sum(cpu[n] for n in NODES), 'rss_growth_mb': rss,
