@@ -168,6 +168,12 @@ def _ragged(t, v):
     return t, v, serialize_message(msg)
 
 
+def _ten_megabytes(feeder):
+    """Publish a valid trajectory of 190 000 samples (190 s at the start pose): 10.6 MB."""
+    from rrr_redundancy.runtime.messages import trajectory_bytes
+    feeder.pub.publish(trajectory_bytes(TASK, *feeder.samples(190_000)))
+
+
 CASES = {
     'nan_pose': (['points[10].positions', 'not finite'], lambda f, m: _with(
         f, _set(10, 0, math.nan))),
@@ -185,6 +191,8 @@ CASES = {
     'ragged_points': (['points[7].positions has 2 values'], lambda f, m: _with(f, _ragged)),
     'not_cdr': (['not little-endian CDR'], lambda f, m: f.pub.publish(b'\x01\x02\x03\x04xy')),
     'cut_short': (['points has 200 entries for'], lambda f, m: _with(f, None, cut=200)),
+    'ten_megabytes': (['/task_trajectory: a message of 10640064 bytes, over the 1048576 bytes '
+                       'taken'], lambda f, m: _ten_megabytes(f)),
 }
 
 

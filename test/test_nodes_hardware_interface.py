@@ -220,6 +220,28 @@ def test_a_second_publisher_deactivates_until_it_left(bridge, process_group):
         session.spin_for(0.2)
 
 
+def test_a_flood_deactivates_until_it_stopped(bridge):
+    """/actuator_trajectory at 100 times kinematics' rate: a fault that deactivates."""
+    from rrr_redundancy.runtime.messages import trajectory_bytes
+    session, pubs, got = bridge
+    if session.diagnostics('hardware_interface').get('enabled') != 'True':
+        assert session.lifecycle('hardware_interface', 'activate')
+    t = _now(session) + 30 * MS + MS * np.arange(100, dtype=np.int64)
+    data = trajectory_bytes(SUITE, t, np.tile(_held(got), (100, 1)))
+    t0 = time.monotonic()
+    for i in range(500):                                   # 1000 a second for 0.5 s
+        pubs['traj'].publish(data)
+        time.sleep(max(0.0, t0 + (i + 1) / 1000.0 - time.monotonic()))
+    session.spin_until(lambda: session.diagnostics('hardware_interface').get(
+        'fault', '').startswith('a flood: /actuator_trajectory: '), 5.0, 'the fault')
+    diag = session.diagnostics('hardware_interface')
+    assert 'over the 50 per second taken' in diag['fault'] and diag['enabled'] == 'False'
+    deadline = time.monotonic() + 10.0
+    while not session.lifecycle('hardware_interface', 'activate'):   # once it stopped
+        assert time.monotonic() < deadline, 'activate refused after the flood'
+        session.spin_for(0.2)
+
+
 def _held(got):
     """Return where the last trajectory forwarded left the joints (suite order), or Q0."""
     order = [SOURCES.index(s) for s in SUITE]

@@ -36,7 +36,13 @@ activate is refused while it is there. The watchdog and its timer run on the ste
 clock, and each tick compares ROS time with it
 (:class:`rrr_redundancy.runtime.clock_guard.ClockGuard`): a jump or a standstill of ROS
 time is a fault that stops and deactivates the same way (activate is refused until ROS time
-runs with the steady clock again). Reports on /diagnostics.
+runs with the steady clock again). Each /actuator_trajectory and /joint_states is first
+judged by its size and its rate, unread
+(:class:`rrr_redundancy.runtime.input_guard.InputGuard`): one too large is refused; an
+/actuator_trajectory faster than ``max_trajectory_rate_hz`` (a flood) is a fault that
+stops and deactivates the same way (activate is refused until a window passed without
+excess); a /joint_states faster than ``max_state_rate_hz`` is not read. Reports on
+/diagnostics.
 """
 
 from __future__ import annotations
@@ -55,6 +61,7 @@ from trajectory_msgs.msg import JointTrajectory
 from .common import finite_list, ManagedParamNode, run, STREAM_QOS, TRAJECTORY_QOS
 from ..runtime.clock_guard import ClockGuard
 from ..runtime.hardware_gate import HardwareGate
+from ..runtime.input_guard import InputGuard, WINDOW_S
 from ..runtime.joint_map import check_joint_names, JointReader
 from ..runtime.jtc import TrajectoryArrays
 from ..runtime.messages import as_arrays, joint_state_of, trajectory_bytes
@@ -112,6 +119,15 @@ class HardwareInterface(ManagedParamNode):
             'fault that stops and deactivates', 0.01, 10.0, read_only=True))
         rate = self.param('rate_hz', 1000.0, 'forward_command_controller: command rate (Hz)',
                           1.0, 10000.0, read_only=True)
+        max_bytes = self.param('max_message_bytes', 1 << 20, 'the largest '
+                               '/actuator_trajectory or /joint_states message read (bytes): a '
+                               'larger one is refused unread', 1024, 1 << 30, read_only=True)
+        self.input_limits = (max_bytes, self.param(
+            'max_trajectory_rate_hz', 50.0, f'/actuator_trajectory faster than this (Hz, over '
+            f'{WINDOW_S:g} s) is a flood: a fault that stops and deactivates', 1.0 / WINDOW_S,
+            10000.0, read_only=True), self.param(
+            'max_state_rate_hz', 2000.0, f'/joint_states faster than this (Hz, over '
+            f'{WINDOW_S:g} s) is refused unread', 1.0 / WINDOW_S, 100000.0, read_only=True))
         self.controller, self.rate = controller, rate
         self.limits = (lower, upper, v_max, start_err, state_to, margin, max_age)
         self.gate = None                   # from configure on
@@ -143,6 +159,9 @@ class HardwareInterface(ManagedParamNode):
             return TransitionCallbackReturn.FAILURE
         lower, upper, v_max, start_err, state_to, margin, max_age = self.limits
         self.reader = JointReader(self.joints)
+        max_bytes, traj_rate, state_rate = self.input_limits
+        self.traj_guard = InputGuard('/actuator_trajectory', max_bytes, traj_rate)
+        self.state_guard = InputGuard('/joint_states', max_bytes, state_rate)
         # everything here is in the order of ``joints`` (trajectory_names[i] is joints[i])
         self.gate = HardwareGate(lower, upper, v_max, state_to, start_err,
                                  starvation_margin=margin, names=self.joints,
@@ -176,7 +195,8 @@ class HardwareInterface(ManagedParamNode):
             self.get_logger().error(f'activate refused: nothing subscribes to '
                                     f'{self.pub.topic_name} (is the controller active?)')
             return TransitionCallbackReturn.FAILURE
-        why = self.publishers_fault() or self.clock_guard.why
+        why = self.publishers_fault() or self.clock_guard.why or \
+            self.traj_guard.flooding(self.steady_ns())
         ok, text = self.gate.enable(True, self.steady_ns()) if not why else \
             (False, f'refused: {why}')
         if not ok:
@@ -252,6 +272,9 @@ class HardwareInterface(ManagedParamNode):
         """Take the measured positions (by hardware joint name) from the JointState's bytes."""
         now = self.now_ns()
         try:
+            why = self.state_guard.admit(len(msg), self.steady_ns())
+            if why:                        # (unread: too large, or a flood)
+                raise ValueError(why)
             r = self.reader.read(joint_state_of(msg), now)
         except ValueError as exc:          # a joint missing, or a position not finite
             self.get_logger().error(f'/joint_states refused: {exc}', throttle_duration_sec=1.0)
@@ -261,7 +284,16 @@ class HardwareInterface(ManagedParamNode):
     def on_trajectory(self, msg: bytes):
         """Gate one trajectory; forward it to a JTC."""
         now = self.now_ns()
+        guard = self.traj_guard.admit(len(msg), self.steady_ns())
+        if guard and self.traj_guard.last_kind == 'rate' and self.gate.enabled:   # a flood
+            self.gate.fail(f'a flood: {guard}')
+            self.get_logger().error(f'{self.gate.fault}: deactivating')
+            self.stop(self.gate.stop_now(now), self.gate.fault)
+            self.trigger_deactivate()           # activate again to go on
+            self.publish_diagnostics()
         try:
+            if guard:                           # (unread: too large, or a flood)
+                raise ValueError(guard)
             traj = as_arrays(msg)
             missing = [n for n in self.sources if n not in traj.joint_names]
             if missing:
@@ -342,6 +374,8 @@ class HardwareInterface(ManagedParamNode):
             'enabled': g.enabled, 'fault': g.fault or '', 'controller_type': self.kind,
             'forwarded': g.forwarded, 'refused': g.refused, 'last_refusal': g.last_refusal,
             'stops': g.stops, 'state_age_s': g.state_wd.age(self.steady_ns()),
+            'refused_unread': ' '.join(f'{q.topic}={q.refused_size}/{q.refused_rate}'
+                                       for q in (self.traj_guard, self.state_guard)),
             'trajectory_publisher': self.traj_publishers.owner or '',
             'trajectory_publisher_duplicates': self.traj_publishers.duplicates,
             'trajectory_left_s': (end - now) * 1e-9 if end is not None else math.nan,

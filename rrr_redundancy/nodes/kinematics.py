@@ -11,8 +11,8 @@ and tests), ~/commanded_end (JointState, transient local: the last point of what
 stamped with its time, where the controller holds once that runs out; the manager's
 approach moves start there; before anything is sent, one without joints: the controller
 holds where it measures), ~/fault (String, transient local: why it holds on implausible
-feedback, a second publisher or the clock, '' when it does not) and /diagnostics; serves ~/reset
-(Trigger: clear that fault).
+feedback, a second publisher, the clock or a flood, '' when it does not) and /diagnostics;
+serves ~/reset (Trigger: clear that fault).
 
 A refused trajectory is not published; the trajectory in effect is replaced by a smooth stop
 along its own path (``smooth_stop``, over ``stop_ramp_time``) and the refusal is reported.
@@ -38,6 +38,14 @@ time with it (:class:`rrr_redundancy.runtime.clock_guard.ClockGuard`): a jump of
 a fault of the clock, latched the same way; after a jump the trajectories in effect move
 with the clock (the controller's is the same clock), so that the stop starts where the
 actuators are. ~/reset clears it once ROS time runs with the steady clock again.
+
+Each message is first judged by its size and rate, before it is read
+(:class:`rrr_redundancy.runtime.input_guard.InputGuard`): one over ``max_message_bytes`` is
+refused (a /task_trajectory with a smooth stop, a /joint_states as a bad reading); a
+/task_trajectory faster than ``max_trajectory_rate_hz`` (a flood) latches a fault of the
+input the same way, which ~/reset clears once a window passed without excess; a
+/joint_states faster than ``max_state_rate_hz`` is a bad reading, a fault of the feedback
+once anything was sent.
 """
 
 from __future__ import annotations
@@ -58,6 +66,7 @@ from ..config import config_file
 from ..mechanism import Mechanism
 from ..runtime.clock_guard import ClockGuard
 from ..runtime.feedback import FeedbackCheck, FeedbackLimits
+from ..runtime.input_guard import InputGuard, WINDOW_S
 from ..runtime.joint_map import check_joint_names, JointReader
 from ..runtime.messages import (joint_state_bytes, joint_state_of, trajectory_bytes,
                                 trajectory_samples)
@@ -140,6 +149,18 @@ class Kinematics(ParamNode):
             'clock_tolerance', 0.1, 'ROS time must advance as the steady clock does over '
             'each safety tick within this (s), and never stand still longer: else a fault '
             'of the clock', 0.01, 10.0, read_only=True))
+        max_bytes = self.param('max_message_bytes', 1 << 20, 'the largest /task_trajectory or '
+                               '/joint_states message read (bytes): a larger one is refused '
+                               'unread', 1024, 1 << 30, read_only=True)
+        self.task_guard = InputGuard('/task_trajectory', max_bytes, self.param(
+            'max_trajectory_rate_hz', 50.0, f'/task_trajectory faster than this (Hz, over '
+            f'{WINDOW_S:g} s) is a flood: a fault of the input, latched until ~/reset',
+            1.0 / WINDOW_S, 10000.0, read_only=True))
+        self.state_guard = InputGuard('/joint_states', max_bytes, self.param(
+            'max_state_rate_hz', 2000.0, f'/joint_states faster than this (Hz, over '
+            f'{WINDOW_S:g} s) is refused unread: a fault of the feedback once anything was '
+            f'sent', 1.0 / WINDOW_S, 100000.0, read_only=True))
+        self.input_fault = ''             # why it holds on a flood of /task_trajectory
         self.task_publishers = None       # SinglePublisher, with the task subscription
         self.ticks = 0
         self.bad_reading = ''             # why the latest /joint_states was refused
@@ -208,7 +229,11 @@ class Kinematics(ParamNode):
         """Solve and check a task trajectory; publish it, or stop."""
         now = self.now_ns()
         self.received += 1
-        why = self.holding(now)
+        why = self.task_guard.admit(len(msg), self.steady_ns())
+        if why and self.task_guard.last_kind == 'rate' and not self.input_fault:  # a flood
+            self.input_fault = why
+            self.latched(now, f'fault of the input: {why}')
+        why = why or self.holding(now)
         if not why:
             try:
                 t, task = trajectory_samples(msg, TASK_NAMES, now)
@@ -282,6 +307,9 @@ class Kinematics(ParamNode):
         """
         now = self.now_ns()
         try:
+            why = self.state_guard.admit(len(msg), self.steady_ns())
+            if why:                       # (unread: too large, or a flood)
+                raise ValueError(why)
             r = self.joints.read(joint_state_of(msg), now)
         except ValueError as exc:         # not a state of these actuators: no watchdog food
             self.bad_reading = f'/joint_states refused: {exc}'
@@ -327,7 +355,8 @@ class Kinematics(ParamNode):
 
     def latched_fault(self) -> str:
         """Return the fault kinematics holds on (latched until ~/reset), or ''."""
-        return self.publisher_fault or self.clock_fault or self.feedback_fault
+        return self.publisher_fault or self.input_fault or self.clock_fault or \
+            self.feedback_fault
 
     def check_clock(self, now: int):
         """
@@ -370,10 +399,11 @@ class Kinematics(ParamNode):
         response.success = False
         r = self.joints.last
         cleared = []
-        for kind in ('publisher_fault', 'clock_fault'):
+        for kind in ('publisher_fault', 'input_fault', 'clock_fault'):
             if not getattr(self, kind):
                 continue
             why = self.check_publishers(now) if kind == 'publisher_fault' \
+                else self.task_guard.flooding(self.steady_ns()) if kind == 'input_fault' \
                 else self.clock_guard.why
             if why:
                 if cleared:               # (what was cleared before it)
@@ -382,9 +412,11 @@ class Kinematics(ParamNode):
                 return response
             self.get_logger().info(f'reset: cleared ({getattr(self, kind)})')
             setattr(self, kind, '')
-            cleared.append(f'one publisher on {self.task_publishers.topic} left '
-                           f'({self.task_publishers.owner})' if kind == 'publisher_fault'
-                           else 'ROS time runs with the steady clock again')
+            cleared.append({
+                'publisher_fault': f'one publisher on {self.task_publishers.topic} left '
+                                   f'({self.task_publishers.owner})',
+                'input_fault': f'{self.task_guard.topic} within its rate again',
+                'clock_fault': 'ROS time runs with the steady clock again'}[kind])
         if cleared:
             self.fault_pub.publish(String(data=self.latched_fault()))
             if not self.feedback_fault:
@@ -499,6 +531,9 @@ class Kinematics(ParamNode):
         """Return why every trajectory is refused now (a watchdog, a latched fault), or ''."""
         if self.publisher_fault:
             return f'holding on {self.publisher_fault} (/kinematics/reset clears it)'
+        if self.input_fault:
+            return f'holding on a fault of the input: {self.input_fault} ' \
+                   f'(/kinematics/reset clears it)'
         if self.feedback_fault:
             return f'holding on a fault of the feedback: {self.feedback_fault} ' \
                    f'(/kinematics/reset clears it)'
@@ -538,6 +573,9 @@ class Kinematics(ParamNode):
             'predicted_dphi_rad': float(r.dphi.reshape(-1)[0]) if r else math.nan,
             'det_hard': self.gate.det_hard, 'feedback_fault': self.feedback_fault,
             'publisher_fault': self.publisher_fault, 'clock_fault': self.clock_fault,
+            'input_fault': self.input_fault,
+            'refused_unread': ' '.join(f'{g.topic}={g.refused_size}/{g.refused_rate}'
+                                       for g in (self.task_guard, self.state_guard)),
             'task_publisher': self.task_publishers.owner if self.task_publishers else '',
             'task_publisher_duplicates': (self.task_publishers.duplicates
                                           if self.task_publishers else 0),

@@ -25,6 +25,9 @@ discrete_orientation) can be changed at any time: while idle at once, during a r
 next vertex. The logic is
 :class:`rrr_redundancy.runtime.executor.PlanExecutor`; its plans are computed in a worker
 process (:mod:`rrr_redundancy.runtime.planning`), so that forwarding never waits for one.
+Each /ee_trajectory and /joint_states is first judged by its size and its rate, unread
+(:class:`rrr_redundancy.runtime.input_guard.InputGuard`, as kinematics does): one refused
+there is not read, and an /ee_trajectory refused is a fault.
 """
 
 from __future__ import annotations
@@ -52,6 +55,7 @@ from ..config import config_file
 from ..mechanism import Mechanism
 from ..runtime.approach import ApproachLimits
 from ..runtime.executor import check_strategy, compute, PlanExecutor, PlanResult
+from ..runtime.input_guard import InputGuard, WINDOW_S
 from ..runtime.joint_map import check_joint_names, JOINT_NAMES, JointReader
 from ..runtime.messages import (joint_state_of, joint_values, to_ns, trajectory_bytes,
                                 trajectory_from_vertices, trajectory_samples)
@@ -111,6 +115,16 @@ class RedundancyManager(ParamNode):
             'joint_names', list(JOINT_NAMES), "the test bed's names of theta_1, theta_2, theta_3, "
             'delta (in this order) in /joint_states', validator=check_joint_names,
             read_only=True))
+        max_bytes = self.param('max_message_bytes', 1 << 20, 'the largest /ee_trajectory or '
+                               '/joint_states message read (bytes): a larger one is refused '
+                               'unread', 1024, 1 << 30, read_only=True)
+        self.ee_guard = InputGuard('/ee_trajectory', max_bytes, self.param(
+            'max_trajectory_rate_hz', 50.0, f'/ee_trajectory faster than this (Hz, over '
+            f'{WINDOW_S:g} s) is a flood: refused unread, a fault', 1.0 / WINDOW_S, 10000.0,
+            read_only=True))
+        self.state_guard = InputGuard('/joint_states', max_bytes, self.param(
+            'max_state_rate_hz', 2000.0, f'/joint_states faster than this (Hz, over '
+            f'{WINDOW_S:g} s) is refused unread', 1.0 / WINDOW_S, 100000.0, read_only=True))
         approach = ApproachLimits(
             self.param('approach_speed', 0.05, 'the approach move to a start or a reset '
                        'pose: x, y and delta at most this fast (m/s)', 1e-4, 1.0,
@@ -270,12 +284,18 @@ class RedundancyManager(ParamNode):
         """Forward the planner's poses with their delta."""
         now = self.now_ns()
         self.received += 1
+        why = self.ee_guard.admit(len(msg), self.steady_ns())
         try:
+            if why:                               # (unread: too large, or a flood)
+                raise ValueError(why)
             t, v = trajectory_samples(msg, EE_NAMES, now)
         except ValueError as exc:
             self.refused += 1
             self.get_logger().error(f'/ee_trajectory refused: {exc}',
                                     throttle_duration_sec=1.0)
+            if why and self.ex.phase != 'fault':
+                self.ex.on_input_fault(f'/ee_trajectory refused: {exc}', now)
+                self.after_event()
             return
         self.publish_task(self.ex.on_chunk(Chunk(t, v[:, :3], v[:, 3]), now))
         self.after_event()
@@ -297,6 +317,9 @@ class RedundancyManager(ParamNode):
         """Take the measured delta, and the thetas (the JointState's bytes, by joint_names)."""
         now = self.now_ns()
         try:
+            why = self.state_guard.admit(len(msg), self.steady_ns())
+            if why:                               # (unread: too large, or a flood)
+                raise ValueError(why)
             r = self.joints.read(joint_state_of(msg), now)
         except ValueError as exc:
             self.get_logger().error(f'/joint_states refused: {exc}', throttle_duration_sec=1.0)
@@ -458,6 +481,8 @@ class RedundancyManager(ParamNode):
             'switches_done': ex.switches_done,
             'reconfiguration_time_done_s': ex.reconfiguration_time_done,
             'dropped_samples': ex.dropped_samples, 'refused_trajectories': self.refused,
+            'refused_unread': ' '.join(f'{g.topic}={g.refused_size}/{g.refused_rate}'
+                                       for g in (self.ee_guard, self.state_guard)),
             'trajectories_received': self.received, 'trajectories_published': self.published,
             'task_subscribers': self.task_pub.get_subscription_count()})
 

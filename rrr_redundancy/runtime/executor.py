@@ -428,6 +428,16 @@ class PlanExecutor:
                 f'{self.kinematics_timeout:g} s): it stopped, refuses the trajectories or has '
                 f'no controller, and the robot stands where its trajectory ended')
 
+    def on_input_fault(self, reason: str, now_ns: int):
+        """
+        Fault on an input refused unread (an /ee_trajectory too large, or a flood of them).
+
+        What the planner sends can no longer be trusted to arrive whole: the fault holds it;
+        the reset is the usual one.
+        """
+        if self.phase != 'fault':
+            self._fault(reason, now_ns)
+
     def on_kinematics_fault(self, reason: str):
         """
         Take kinematics' fault of the feedback (its latched ``~/fault``; '' when clear).
