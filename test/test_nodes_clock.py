@@ -9,7 +9,10 @@ kinematics latches a fault of the clock on /kinematics/fault (a watchdog in ROS 
 be blind for the length of the jump, and its timer would not fire without /clock), publishes
 nothing more while the robot stands still (measured at the mock), refuses its reset while
 ROS time still stands, and takes it once ROS time runs again; then the valid stream, on the
-new time, goes through. Every wait is on an event, bounded.
+new time, goes through. Then the hardware interface, a process on the same clock in ``/hw``
+(this process its broadcaster and its JTC), active: a jump and a ``/clock`` that stops each
+deactivate it with the fault of the clock; activate is refused while ROS time stands and
+accepted once it runs. Every wait is on an event, bounded.
 """
 
 import re
@@ -129,4 +132,78 @@ def test_a_clock_that_stops_holds_kinematics_until_it_runs_again(rig):
     assert not ok and msg.startswith('cannot reset: ROS time stood still for '), msg
     clock.running = True                 # on from the system time: a jump forward
     _reset_and_flow(session, faults)
+    session.check()
+
+
+@pytest.fixture(scope='module')
+def hardware(rig, process_group):
+    """
+    Run the hardware interface on the same sim time, in ``/hw``, active; yield its status.
+
+    This process is its joint_state_broadcaster (``/hw/joint_states`` at 100 Hz, stamped on
+    the sim clock) and its JTC (a subscriber of ``/hw/test_jtc/joint_trajectory``).
+    """
+    from diagnostic_msgs.msg import DiagnosticArray
+    from sensor_msgs.msg import JointState
+    from trajectory_msgs.msg import JointTrajectory
+
+    from rrr_redundancy.nodes.common import STREAM_QOS, TRAJECTORY_QOS
+    from rrr_redundancy.runtime.messages import joint_state_bytes, status_values
+    from rrr_redundancy.runtime.trajectory_gate import JOINT_NAMES
+    session, _, clock = rig
+    node = session.mon
+    status = {}
+    made = [node.create_subscription(DiagnosticArray, '/hw/diagnostics', lambda m: status.update(
+                {s.name: status_values(s) for s in m.status}), 50),
+            node.create_subscription(JointTrajectory, '/hw/test_jtc/joint_trajectory',
+                                     lambda m: None, TRAJECTORY_QOS, raw=True)]
+    pub = node.create_publisher(JointState, '/hw/joint_states', STREAM_QOS)
+    timer = node.create_timer(0.01, lambda: pub.publish(joint_state_bytes(
+        JOINT_NAMES, [0.1, 0.2, 0.3, 0.0], stamp_ns=clock.now_ns())))
+    process_group.start('hardware_interface', {'controller': 'test_jtc', **SIM},
+                        extra=('-r', '__ns:=/hw'), name='clock_hardware_interface')
+    try:
+        assert session.lifecycle('hw/hardware_interface', 'configure', timeout=30.0)
+        _activate(session)
+        yield session, clock, status
+    finally:
+        node.destroy_timer(timer)
+        node.destroy_publisher(pub)
+        for sub in made:
+            node.destroy_subscription(sub)
+
+
+def _activate(session, timeout=10.0):
+    """Activate the hardware interface, asking again every 0.2 s while it refuses."""
+    deadline = time.monotonic() + timeout
+    while not session.lifecycle('hw/hardware_interface', 'activate'):
+        assert time.monotonic() < deadline, 'activate refused'
+        session.spin_for(0.2)
+
+
+def _deactivated_on(session, status, pattern):
+    """Wait for the hardware interface's status: inactive on a fault matching ``pattern``."""
+    session.spin_until(lambda: status.get('hardware_interface', {}).get('enabled') == 'False'
+                       and re.match(pattern, status['hardware_interface'].get('fault', '')),
+                       5.0, f'the hardware interface deactivated on {pattern!r}')
+
+
+def test_a_jump_of_ros_time_deactivates_the_hardware_interface(hardware):
+    session, clock, status = hardware
+    clock.offset_ns += 10_000_000_000
+    _deactivated_on(session, status, r'a fault of the clock: ROS time jumped forward by '
+                                     r'[0-9.]+ s against the steady clock')
+    why = status['hardware_interface']['fault']
+    assert abs(float(re.search(r'by ([0-9.]+) s', why).group(1)) - 10.0) < 0.05, why
+    _activate(session)                   # (ROS time runs with the steady clock again)
+    session.check()
+
+
+def test_a_clock_that_stops_deactivates_the_hardware_interface_until_it_runs(hardware):
+    session, clock, status = hardware
+    clock.running = False
+    _deactivated_on(session, status, r'a fault of the clock: ROS time stood still for ')
+    assert not session.lifecycle('hw/hardware_interface', 'activate')
+    clock.running = True
+    _activate(session)
     session.check()
