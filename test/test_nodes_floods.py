@@ -20,6 +20,7 @@ A 10 MB task trajectory is a case of test_nodes_bad_input.py. What the floods co
 measured by benchmarks/bench_floods.py, not here.
 """
 
+import signal
 import time
 
 import numpy as np
@@ -191,5 +192,5 @@ def test_a_flood_of_ee_trajectories_is_a_fault_of_the_manager(rig, process_group
     finally:
         node.destroy_publisher(pub)
         node.destroy_subscription(sub)
-        process_group.kill('flood_manager')
+        process_group.kill('flood_manager', signal.SIGINT)   # (its segments removed)
     session.check()
