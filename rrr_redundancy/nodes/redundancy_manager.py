@@ -68,6 +68,10 @@ GRANT_TIMEOUT = 0.5
 #: the node that takes /task_trajectory: no run starts without it
 KINEMATICS = 'kinematics'
 EE_NAMES = ('x', 'y', 'phi', 'motion_time')
+#: the watchdogs', the retries' and the heartbeat's period (ns): 10 Hz; a tick that comes
+#: two periods or more after the one before (after a long callback, or a stall) skips the
+#: watchdogs once, so that what queued meanwhile is taken first
+TIMER_PERIOD_NS = 100_000_000
 TASK_NAMES = ('x', 'y', 'phi', 'delta')
 
 
@@ -170,7 +174,7 @@ class RedundancyManager(ParamNode):
         self.in_flight = None
         self.last_state = None
         self.logged = 0
-        self.create_timer(0.1, self.on_timer)
+        self.create_timer(TIMER_PERIOD_NS * 1e-9, self.on_timer)
         self.create_timer(1.0, self.publish_diagnostics)
         # planning runs in a worker process, off the data path (and off this process's GIL
         # and heap); the answers are polled by a timer that runs only while a plan is asked
@@ -347,7 +351,7 @@ class RedundancyManager(ParamNode):
     def on_timer(self):
         """Watchdogs; retry; heartbeat."""
         now = self.now_ns()
-        if self.last_timer_ns is not None and now - self.last_timer_ns < 100_000_000:
+        if self.last_timer_ns is not None and now - self.last_timer_ns < 2 * TIMER_PERIOD_NS:
             self.ex.check_watchdogs(now)    # (after a long callback the queue drains first)
         self.last_timer_ns = now
         if not self.ex.linked or self.ex.phase in ('idle', 'done'):   # (a graph query)
