@@ -6,7 +6,7 @@ Kinematics and the mock driver run as their own processes; this process plays th
 and floods, from the manager's own publisher or as a second broadcaster:
 
 * /task_trajectory at 10 and 100 times the manager's rate (100 and 1000 valid trajectories
-  a second, for 1 s): kinematics refuses the excess unread
+  a second, from a thread): kinematics refuses the flood unread
   (:class:`rrr_redundancy.runtime.input_guard.InputGuard`) and latches a fault of the input:
   the reason on /kinematics/fault and /diagnostics, every trajectory refused, the robot
   still (measured at the mock); its reset is refused while the flood lasts and accepted
@@ -14,13 +14,16 @@ and floods, from the manager's own publisher or as a second broadcaster:
 * /joint_states at 10 times the broadcaster's rate (1 kHz, the fastest a
   joint_state_broadcaster is run at): read, no fault; at 100 times (as fast as this process
   publishes): refused unread, a fault of the feedback naming the rate, which the reset
-  clears after the flood.
+  refuses to clear while the flood lasts and clears after it;
+* /ee_trajectory at 100 times the planner's rate, to a manager of its own namespace: it
+  faults and refuses its reset while the flood lasts.
 
 A 10 MB task trajectory is a case of test_nodes_bad_input.py. What the floods cost in CPU is
 measured by benchmarks/bench_floods.py, not here.
 """
 
 import signal
+import threading
 import time
 
 import numpy as np
@@ -37,17 +40,28 @@ def rig(ros_context, process_group):
         yield rigged
 
 
-def _flood(session, publish, rate_hz, seconds):
-    """Call ``publish(i)`` at ``rate_hz`` (0: as fast as it goes) for ``seconds``; spin after."""
-    t0 = time.monotonic()
-    i = 0
-    while time.monotonic() - t0 < seconds:
-        publish(i)
-        i += 1
-        if rate_hz:
-            time.sleep(max(0.0, t0 + i / rate_hz - time.monotonic()))
-    session.spin_for(0.05)                 # (what the monitor missed meanwhile)
-    return i, time.monotonic() - t0
+class Flood:
+    """Call ``publish(i)`` at ``rate_hz`` (0: as fast as it goes) from a thread, until stopped."""
+
+    def __init__(self, publish, rate_hz):
+        self.publish, self.rate_hz = publish, rate_hz
+        self.sent = 0
+        self.done = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        t0 = time.monotonic()
+        while not self.done.is_set():
+            self.publish(self.sent)
+            self.sent += 1
+            if self.rate_hz:
+                time.sleep(max(0.0, t0 + self.sent / self.rate_hz - time.monotonic()))
+
+    def stop(self):
+        """Stop publishing (and wait for the thread)."""
+        self.done.set()
+        self.thread.join(5.0)
 
 
 def _refused_over_the_rate(session, topic):
@@ -78,15 +92,18 @@ def test_a_flood_of_task_trajectories_holds_kinematics_until_it_stopped(rig, fac
         if i % 20 == 0:                    # (fresh enough to be sent: 200 ms from 40 ms on)
             data[0] = trajectory_bytes(TASK, *feeder.samples())
         feeder.pub.publish(data[0])
-    sent, took = _flood(session, publish, 10 * factor, 1.0)
-    assert sent >= 0.8 * 10 * factor * took, (sent, took)   # (it was a flood)
-    session.spin_until(lambda: faults and faults[-1].startswith('/task_trajectory: '), 5.0,
-                       'the fault of the input')
-    assert 'messages within' in faults[-1] and 'over the 50 per second taken' in faults[-1]
-    excess = sent - 50 * took - 25         # (the guard admits 50 a second, and a burst)
-    session.spin_until(lambda: _refused_over_the_rate(session, '/task_trajectory') >=
-                       before + 0.8 * excess, 3.0, 'the excess counted as refused unread')
-    assert session.diagnostics('kinematics')['input_fault'] == faults[-1]
+    flood = Flood(publish, 10 * factor)
+    try:
+        session.spin_until(lambda: faults and faults[-1].startswith('/task_trajectory: '),
+                           5.0, 'the fault of the input')
+        assert faults[-1].endswith(' s, over the 25 per 0.5 s taken (50 a second)'), faults
+        ok, msg = session.trigger('/kinematics/reset')            # while it floods
+        assert not ok and msg.startswith('cannot reset: still flooded: /task_trajectory: ')
+        session.spin_until(lambda: _refused_over_the_rate(session, '/task_trajectory') >
+                           before, 3.0, 'the flood counted as refused unread')
+        assert session.diagnostics('kinematics')['input_fault'] == faults[-1]
+    finally:
+        flood.stop()
     session.spin_for(0.3)                  # (the stop, published with the fault, arrives)
     _stands_still_while_refused(session, arrivals)
 
@@ -118,7 +135,11 @@ def test_joint_states_ten_times_as_fast_are_read(rig):
         data = _joint_state(0)            # (stamp 0: taken at its receipt)
         session.spin_until(lambda: pub.get_subscription_count() >= 1, 10.0, 'kinematics')
         before = session.diagnostics('kinematics')['refused_unread']
-        _flood(session, lambda i: pub.publish(data), 1000.0, 1.0)
+        flood = Flood(lambda i: pub.publish(data), 1000.0)
+        try:
+            session.spin_for(1.0)
+        finally:
+            flood.stop()
         session.spin_for(1.1)              # (a fresh diagnostics)
         diag = session.diagnostics('kinematics')
         assert diag['refused_unread'] == before and not diag['feedback_fault'], diag
@@ -138,11 +159,15 @@ def test_joint_states_a_hundred_times_as_fast_are_a_fault_of_the_feedback(rig):
     try:
         data = _joint_state(0)
         session.spin_until(lambda: pub.get_subscription_count() >= 1, 10.0, 'kinematics')
-        sent, took = _flood(session, lambda i: pub.publish(data), 0.0, 0.5)
-        assert sent / took >= 5000.0, (sent, took)      # (it was a flood)
-        session.spin_until(lambda: faults and faults[-1], 5.0, 'the fault of the feedback')
-        assert faults[-1].startswith('/joint_states refused: /joint_states: ') and \
-            'over the 2000 per second taken' in faults[-1], faults[-1]
+        flood = Flood(lambda i: pub.publish(data), 0.0)
+        try:
+            session.spin_until(lambda: faults and faults[-1], 5.0, 'the fault of the feedback')
+            assert faults[-1].startswith('/joint_states refused: /joint_states: ') and \
+                faults[-1].endswith('over the 1000 per 0.5 s taken (2000 a second)'), faults
+            ok, msg = session.trigger('/kinematics/reset')        # while it floods
+            assert not ok and msg.startswith('cannot reset: still flooded: /joint_states: ')
+        finally:
+            flood.stop()
     finally:
         session.mon.destroy_publisher(pub)
     session.spin_for(0.3)
@@ -157,7 +182,9 @@ def test_joint_states_a_hundred_times_as_fast_are_a_fault_of_the_feedback(rig):
 
 def test_a_flood_of_ee_trajectories_is_a_fault_of_the_manager(rig, process_group):
     """
-    /ee_trajectory at 100 times the planner's rate: the manager refuses it unread and faults.
+    /ee_trajectory at 100 times the planner's rate: a fault of the manager, no reset meanwhile.
+
+    The manager refuses it unread, faults, and refuses its reset while the flood lasts.
 
     The manager runs in its own namespace (``/flood``), apart from the kinematics of the
     other tests; this process plays the planner.
@@ -184,11 +211,15 @@ def test_a_flood_of_ee_trajectories_is_a_fault_of_the_manager(rig, process_group
         pose = _start_pose()[0]
         data = trajectory_bytes(('x', 'y', 'phi', 'motion_time'), t,
                                 np.tile([*pose, 0.0], (200, 1)))
-        _flood(session, lambda i: pub.publish(data), 1000.0, 0.5)
-        session.spin_until(lambda: states[-1].startswith('fault /ee_trajectory refused: '
-                                                         '/ee_trajectory: '), 5.0,
-                           "the manager's fault")
-        assert 'over the 50 per second taken' in states[-1], states[-1]
+        flood = Flood(lambda i: pub.publish(data), 1000.0)
+        try:
+            session.spin_until(lambda: states[-1].startswith(
+                'fault /ee_trajectory refused: /ee_trajectory: '), 5.0, "the manager's fault")
+            assert 'over the 25 per 0.5 s taken (50 a second)' in states[-1], states[-1]
+            ok, msg = session.trigger('/flood/redundancy_manager/reset')   # while it floods
+            assert not ok and msg.startswith('cannot reset: still flooded: /ee_trajectory: ')
+        finally:
+            flood.stop()
     finally:
         node.destroy_publisher(pub)
         node.destroy_subscription(sub)

@@ -16,6 +16,7 @@ import time
 from conftest import close_session, make_session
 import numpy as np
 import pytest
+from test_nodes_floods import Flood
 
 JOINTS = ['j_delta', 'j_1', 'j_2', 'j_3']                 # the controller's names and order
 SOURCES = ['delta', 'theta_1', 'theta_2', 'theta_3']      # their /actuator_trajectory names
@@ -221,21 +222,23 @@ def test_a_second_publisher_deactivates_until_it_left(bridge, process_group):
 
 
 def test_a_flood_deactivates_until_it_stopped(bridge):
-    """/actuator_trajectory at 100 times kinematics' rate: a fault that deactivates."""
+    """/actuator_trajectory at 100 times kinematics' rate: deactivated, no activate meanwhile."""
     from rrr_redundancy.runtime.messages import trajectory_bytes
     session, pubs, got = bridge
     if session.diagnostics('hardware_interface').get('enabled') != 'True':
         assert session.lifecycle('hardware_interface', 'activate')
     t = _now(session) + 30 * MS + MS * np.arange(100, dtype=np.int64)
     data = trajectory_bytes(SUITE, t, np.tile(_held(got), (100, 1)))
-    t0 = time.monotonic()
-    for i in range(500):                                   # 1000 a second for 0.5 s
-        pubs['traj'].publish(data)
-        time.sleep(max(0.0, t0 + (i + 1) / 1000.0 - time.monotonic()))
-    session.spin_until(lambda: session.diagnostics('hardware_interface').get(
-        'fault', '').startswith('a flood: /actuator_trajectory: '), 5.0, 'the fault')
-    diag = session.diagnostics('hardware_interface')
-    assert 'over the 50 per second taken' in diag['fault'] and diag['enabled'] == 'False'
+    flood = Flood(lambda i: pubs['traj'].publish(data), 1000.0)   # 1000 a second
+    try:
+        session.spin_until(lambda: session.diagnostics('hardware_interface').get(
+            'fault', '').startswith('a flood: /actuator_trajectory: '), 5.0, 'the fault')
+        diag = session.diagnostics('hardware_interface')
+        assert diag['fault'].endswith('over the 25 per 0.5 s taken (50 a second)')
+        assert diag['enabled'] == 'False'
+        assert not session.lifecycle('hardware_interface', 'activate')   # while it floods
+    finally:
+        flood.stop()
     deadline = time.monotonic() + 10.0
     while not session.lifecycle('hardware_interface', 'activate'):   # once it stopped
         assert time.monotonic() < deadline, 'activate refused after the flood'

@@ -15,7 +15,8 @@ def test_a_refused_then_accepted_reset_is_logged_and_answered():
     logger = rclpy.logging.get_logger('reset_logging_test')     # one, as a node's
     fake = SimpleNamespace(ex=SimpleNamespace(reset=lambda now: next(answers)),
                            now_ns=lambda: 0, after_event=lambda: None,
-                           get_logger=lambda: logger)
+                           get_logger=lambda: logger, steady_ns=lambda: 0,
+                           ee_guard=SimpleNamespace(flooding=lambda now: ''))
     for success in (False, True):
         res = RedundancyManager.on_reset(fake, None, SimpleNamespace(success=None,
                                                                      message=''))

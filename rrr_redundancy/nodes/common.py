@@ -30,6 +30,7 @@ from rclpy.task import Future
 
 from .dds_profile import use_suite_profile
 from .params_file import check_params_files
+from ..runtime.input_guard import InputGuard, WINDOW_S
 from ..runtime.messages import status
 from ..runtime.publishers import Endpoint, fully_qualified, UNKNOWN_NODE
 
@@ -113,6 +114,13 @@ def parse_callback_cpu(text: str) -> Dict[str, Tuple[int, float]]:
         out[name] = (int(calls), float(ms))
     return out
 
+
+#: the most samples in a chunk of the planner (``preview_horizon / sample_period``): the
+#: chunks the nodes pass on are as long, and the actuators' (128 bytes a sample, with the
+#: velocities and accelerations) then fit in :data:`MAX_MESSAGE_BYTES`
+MAX_CHUNK_SAMPLES = 8000
+#: the input guards' default of the largest message read (bytes)
+MAX_MESSAGE_BYTES = 1 << 20
 
 #: the directions in which a tighten-only parameter may move at run time
 TIGHTER = {'up': 'only rise', 'down': 'only fall'}
@@ -298,6 +306,27 @@ class ParamNode(Node):
     def now_ns(self) -> int:
         """Return the node clock's time in ns."""
         return self.get_clock().now().nanoseconds
+
+    def input_guards(self, trajectory_topic: str, flood: str) -> Tuple[InputGuard, InputGuard]:
+        """
+        Declare the input guard's parameters (read-only); return the guards of two inputs.
+
+        The guards (:class:`~rrr_redundancy.runtime.input_guard.InputGuard`) of
+        ``trajectory_topic`` (``max_trajectory_rate_hz``; ``flood``: what a flood of it
+        is, for the description) and of /joint_states (``max_state_rate_hz``), both
+        ``max_message_bytes``.
+        """
+        max_bytes = self.param('max_message_bytes', MAX_MESSAGE_BYTES, f'the largest '
+                               f'{trajectory_topic} or /joint_states message read (bytes): a '
+                               f'larger one is refused unread', 1024, 1 << 30, read_only=True)
+        traj = self.param('max_trajectory_rate_hz', 50.0, f'{trajectory_topic} faster than '
+                          f'this (Hz, over {WINDOW_S:g} s) is a flood: {flood}',
+                          2.0 / WINDOW_S, 10000.0, read_only=True)
+        state = self.param('max_state_rate_hz', 2000.0, f'/joint_states faster than this (Hz, '
+                           f'over {WINDOW_S:g} s; twice the fastest broadcaster taken, 1 kHz) '
+                           f'is refused unread', 2.0 / WINDOW_S, 100000.0, read_only=True)
+        return (InputGuard(trajectory_topic, max_bytes, traj),
+                InputGuard('/joint_states', max_bytes, state))
 
     @staticmethod
     def steady_ns() -> int:

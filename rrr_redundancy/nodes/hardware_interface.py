@@ -61,7 +61,6 @@ from trajectory_msgs.msg import JointTrajectory
 from .common import finite_list, ManagedParamNode, run, STREAM_QOS, TRAJECTORY_QOS
 from ..runtime.clock_guard import ClockGuard
 from ..runtime.hardware_gate import HardwareGate
-from ..runtime.input_guard import InputGuard, WINDOW_S
 from ..runtime.joint_map import check_joint_names, JointReader
 from ..runtime.jtc import TrajectoryArrays
 from ..runtime.messages import as_arrays, joint_state_of, trajectory_bytes
@@ -119,15 +118,9 @@ class HardwareInterface(ManagedParamNode):
             'fault that stops and deactivates', 0.01, 10.0, read_only=True))
         rate = self.param('rate_hz', 1000.0, 'forward_command_controller: command rate (Hz)',
                           1.0, 10000.0, read_only=True)
-        max_bytes = self.param('max_message_bytes', 1 << 20, 'the largest '
-                               '/actuator_trajectory or /joint_states message read (bytes): a '
-                               'larger one is refused unread', 1024, 1 << 30, read_only=True)
-        self.input_limits = (max_bytes, self.param(
-            'max_trajectory_rate_hz', 50.0, f'/actuator_trajectory faster than this (Hz, over '
-            f'{WINDOW_S:g} s) is a flood: a fault that stops and deactivates', 1.0 / WINDOW_S,
-            10000.0, read_only=True), self.param(
-            'max_state_rate_hz', 2000.0, f'/joint_states faster than this (Hz, over '
-            f'{WINDOW_S:g} s) is refused unread', 1.0 / WINDOW_S, 100000.0, read_only=True))
+        self.traj_guard, self.state_guard = self.input_guards(
+            '/actuator_trajectory', 'a fault that stops and deactivates; activate is refused '
+            'while it lasts')
         self.controller, self.rate = controller, rate
         self.limits = (lower, upper, v_max, start_err, state_to, margin, max_age)
         self.gate = None                   # from configure on
@@ -159,9 +152,6 @@ class HardwareInterface(ManagedParamNode):
             return TransitionCallbackReturn.FAILURE
         lower, upper, v_max, start_err, state_to, margin, max_age = self.limits
         self.reader = JointReader(self.joints)
-        max_bytes, traj_rate, state_rate = self.input_limits
-        self.traj_guard = InputGuard('/actuator_trajectory', max_bytes, traj_rate)
-        self.state_guard = InputGuard('/joint_states', max_bytes, state_rate)
         # everything here is in the order of ``joints`` (trajectory_names[i] is joints[i])
         self.gate = HardwareGate(lower, upper, v_max, state_to, start_err,
                                  starvation_margin=margin, names=self.joints,
@@ -287,10 +277,7 @@ class HardwareInterface(ManagedParamNode):
         guard = self.traj_guard.admit(len(msg), self.steady_ns())
         if guard and self.traj_guard.last_kind == 'rate' and self.gate.enabled:   # a flood
             self.gate.fail(f'a flood: {guard}')
-            self.get_logger().error(f'{self.gate.fault}: deactivating')
-            self.stop(self.gate.stop_now(now), self.gate.fault)
-            self.trigger_deactivate()           # activate again to go on
-            self.publish_diagnostics()
+            self.fault_and_deactivate(self.gate.fault, now)
         try:
             if guard:                           # (unread: too large, or a flood)
                 raise ValueError(guard)
@@ -348,13 +335,17 @@ class HardwareInterface(ManagedParamNode):
             if fault:
                 self.gate.fail(fault)
         if fault:
-            self.get_logger().error(f'{fault}: deactivating')
-            self.stop(self.gate.stop_now(now), fault)
-            self.trigger_deactivate()           # activate again to go on
-            self.publish_diagnostics()
+            self.fault_and_deactivate(fault, now)
         stop = self.gate.starving(now)
         if stop is not None:
             self.stop(stop, 'the trajectory in effect ran out in motion')
+
+    def fault_and_deactivate(self, fault: str, now: int):
+        """After the gate's ``fault`` (latched): stop what was sent, deactivate, report."""
+        self.get_logger().error(f'{fault}: deactivating')
+        self.stop(self.gate.stop_now(now), fault)
+        self.trigger_deactivate()           # activate again to go on
+        self.publish_diagnostics()
 
     def stop(self, stop, why: str):
         """Send a smooth stop to the JTC (a forward_command_controller samples it here)."""
@@ -374,8 +365,7 @@ class HardwareInterface(ManagedParamNode):
             'enabled': g.enabled, 'fault': g.fault or '', 'controller_type': self.kind,
             'forwarded': g.forwarded, 'refused': g.refused, 'last_refusal': g.last_refusal,
             'stops': g.stops, 'state_age_s': g.state_wd.age(self.steady_ns()),
-            'refused_unread': ' '.join(f'{q.topic}={q.refused_size}/{q.refused_rate}'
-                                       for q in (self.traj_guard, self.state_guard)),
+            'refused_unread': f'{self.traj_guard.summary()} {self.state_guard.summary()}',
             'trajectory_publisher': self.traj_publishers.owner or '',
             'trajectory_publisher_duplicates': self.traj_publishers.duplicates,
             'trajectory_left_s': (end - now) * 1e-9 if end is not None else math.nan,

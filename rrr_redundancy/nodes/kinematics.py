@@ -66,7 +66,6 @@ from ..config import config_file
 from ..mechanism import Mechanism
 from ..runtime.clock_guard import ClockGuard
 from ..runtime.feedback import FeedbackCheck, FeedbackLimits
-from ..runtime.input_guard import InputGuard, WINDOW_S
 from ..runtime.joint_map import check_joint_names, JointReader
 from ..runtime.messages import (joint_state_bytes, joint_state_of, trajectory_bytes,
                                 trajectory_samples)
@@ -149,17 +148,9 @@ class Kinematics(ParamNode):
             'clock_tolerance', 0.1, 'ROS time must advance as the steady clock does over '
             'each safety tick within this (s), and never stand still longer: else a fault '
             'of the clock', 0.01, 10.0, read_only=True))
-        max_bytes = self.param('max_message_bytes', 1 << 20, 'the largest /task_trajectory or '
-                               '/joint_states message read (bytes): a larger one is refused '
-                               'unread', 1024, 1 << 30, read_only=True)
-        self.task_guard = InputGuard('/task_trajectory', max_bytes, self.param(
-            'max_trajectory_rate_hz', 50.0, f'/task_trajectory faster than this (Hz, over '
-            f'{WINDOW_S:g} s) is a flood: a fault of the input, latched until ~/reset',
-            1.0 / WINDOW_S, 10000.0, read_only=True))
-        self.state_guard = InputGuard('/joint_states', max_bytes, self.param(
-            'max_state_rate_hz', 2000.0, f'/joint_states faster than this (Hz, over '
-            f'{WINDOW_S:g} s) is refused unread: a fault of the feedback once anything was '
-            f'sent', 1.0 / WINDOW_S, 100000.0, read_only=True))
+        self.task_guard, self.state_guard = self.input_guards(
+            '/task_trajectory', 'a fault of the input, latched until ~/reset (and /joint_'
+            'states beyond its rate a fault of the feedback once anything was sent)')
         self.input_fault = ''             # why it holds on a flood of /task_trajectory
         self.task_publishers = None       # SinglePublisher, with the task subscription
         self.ticks = 0
@@ -422,8 +413,11 @@ class Kinematics(ParamNode):
             if not self.feedback_fault:
                 response.success, response.message = True, '; '.join(cleared)
                 return response
+        flooded = self.state_guard.flooding(self.steady_ns())
         if not self.feedback_fault:
             response.success, response.message = True, 'no fault of the feedback to clear'
+        elif flooded:
+            response.message = f'cannot reset: {flooded}'
         elif self.bad_reading:
             response.message = f'cannot reset: {self.bad_reading}'
         elif r is None or self.state_dog.expired(self.steady_ns()):
@@ -574,8 +568,7 @@ class Kinematics(ParamNode):
             'det_hard': self.gate.det_hard, 'feedback_fault': self.feedback_fault,
             'publisher_fault': self.publisher_fault, 'clock_fault': self.clock_fault,
             'input_fault': self.input_fault,
-            'refused_unread': ' '.join(f'{g.topic}={g.refused_size}/{g.refused_rate}'
-                                       for g in (self.task_guard, self.state_guard)),
+            'refused_unread': f'{self.task_guard.summary()} {self.state_guard.summary()}',
             'task_publisher': self.task_publishers.owner if self.task_publishers else '',
             'task_publisher_duplicates': (self.task_publishers.duplicates
                                           if self.task_publishers else 0),

@@ -55,7 +55,6 @@ from ..config import config_file
 from ..mechanism import Mechanism
 from ..runtime.approach import ApproachLimits
 from ..runtime.executor import check_strategy, compute, PlanExecutor, PlanResult
-from ..runtime.input_guard import InputGuard, WINDOW_S
 from ..runtime.joint_map import check_joint_names, JOINT_NAMES, JointReader
 from ..runtime.messages import (joint_state_of, joint_values, to_ns, trajectory_bytes,
                                 trajectory_from_vertices, trajectory_samples)
@@ -119,16 +118,8 @@ class RedundancyManager(ParamNode):
             'joint_names', list(JOINT_NAMES), "the test bed's names of theta_1, theta_2, theta_3, "
             'delta (in this order) in /joint_states', validator=check_joint_names,
             read_only=True))
-        max_bytes = self.param('max_message_bytes', 1 << 20, 'the largest /ee_trajectory or '
-                               '/joint_states message read (bytes): a larger one is refused '
-                               'unread', 1024, 1 << 30, read_only=True)
-        self.ee_guard = InputGuard('/ee_trajectory', max_bytes, self.param(
-            'max_trajectory_rate_hz', 50.0, f'/ee_trajectory faster than this (Hz, over '
-            f'{WINDOW_S:g} s) is a flood: refused unread, a fault', 1.0 / WINDOW_S, 10000.0,
-            read_only=True))
-        self.state_guard = InputGuard('/joint_states', max_bytes, self.param(
-            'max_state_rate_hz', 2000.0, f'/joint_states faster than this (Hz, over '
-            f'{WINDOW_S:g} s) is refused unread', 1.0 / WINDOW_S, 100000.0, read_only=True))
+        self.ee_guard, self.state_guard = self.input_guards(
+            '/ee_trajectory', 'refused unread, a fault; the reset is refused while it lasts')
         approach = ApproachLimits(
             self.param('approach_speed', 0.05, 'the approach move to a start or a reset '
                        'pose: x, y and delta at most this fast (m/s)', 1e-4, 1.0,
@@ -373,8 +364,10 @@ class RedundancyManager(ParamNode):
                    for i in self.get_subscriptions_info_by_topic(self.task_pub.topic_name))
 
     def on_reset(self, request, response):
-        """Leave a fault: the explicit restart (see PlanExecutor.reset)."""
-        response.success, response.message = self.ex.reset(self.now_ns())
+        """Leave a fault: the explicit restart (see PlanExecutor.reset), not in a flood."""
+        flooded = self.ee_guard.flooding(self.steady_ns())
+        response.success, response.message = (False, f'cannot reset: {flooded}') if flooded \
+            else self.ex.reset(self.now_ns())
         if response.success:                 # (one call site per severity, as above)
             self.get_logger().info(f'reset: {response.message}')
         else:
@@ -485,8 +478,7 @@ class RedundancyManager(ParamNode):
             'switches_done': ex.switches_done,
             'reconfiguration_time_done_s': ex.reconfiguration_time_done,
             'dropped_samples': ex.dropped_samples, 'refused_trajectories': self.refused,
-            'refused_unread': ' '.join(f'{g.topic}={g.refused_size}/{g.refused_rate}'
-                                       for g in (self.ee_guard, self.state_guard)),
+            'refused_unread': f'{self.ee_guard.summary()} {self.state_guard.summary()}',
             'trajectories_received': self.received, 'trajectories_published': self.published,
             'task_subscribers': self.task_pub.get_subscription_count()})
 

@@ -8,15 +8,18 @@ more than its share of the CPU: either starves its watchdogs. :class:`InputGuard
 the raw bytes before anything is decoded, at a few microseconds per message:
 
 * **size**: more than ``max_bytes`` is refused;
-* **rate**: more than ``max_rate_hz`` sustained over :data:`WINDOW_S` is refused. At most
-  ``max_rate_hz * WINDOW_S`` messages are admitted in any window of that length, so the
-  bursts of a legitimate publisher (a chunk after every command besides the periodic ones)
-  pass, and so does a backlog released at once after a stall (a queue's depth at most),
-  while a flood is refused within one window of its start.
+* **rate**: the messages that arrive (refused ones included) are counted over a sliding
+  window of :data:`WINDOW_S`; when ``round(max_rate_hz * WINDOW_S)`` came within one
+  window, the next is over the rate: a **flood**. While a flood lasts, and for one window
+  after the last message over the rate (the flood's own messages leave the window one
+  window after it ended: a second after it at most), **every** message is refused, so
+  that nothing of a flood is read. The bursts of a legitimate publisher (a chunk after
+  every command besides the periodic ones) pass, and so does a backlog released at once
+  after a stall (a queue's depth at most).
 
 What a refusal means is the node's to decide: kinematics holds on it (a latched fault
-until its reset), the manager faults. The rate refused is reported as measured over the
-window. Plain Python, no ROS; times in ns.
+until its reset, refused while :meth:`InputGuard.flooding`), the manager faults, the
+hardware interface deactivates. Plain Python, no ROS; times in ns.
 """
 
 from __future__ import annotations
@@ -34,54 +37,59 @@ WINDOW_S = 0.5
 
 class InputGuard:
     """
-    Refuse a message on ``topic`` that is too large or beyond the topic's rate.
+    Refuse a message on ``topic`` that is too large, beyond the topic's rate, or in a flood.
 
     ``max_bytes``: the largest serialized message taken (bytes); ``max_rate_hz``: the
-    highest sustained rate (messages per second, over :data:`WINDOW_S`).
+    highest sustained rate (messages per second, over :data:`WINDOW_S`: at least two a
+    window).
     """
 
     def __init__(self, topic: str, max_bytes: int, max_rate_hz: float):
         if not max_bytes > 0:
             raise ValueError(f'max_bytes must be > 0, got {max_bytes}')
-        if not max_rate_hz * WINDOW_S >= 1.0:
-            raise ValueError(f'max_rate_hz must be at least {1.0 / WINDOW_S:g} (one message '
+        if not round(max_rate_hz * WINDOW_S) >= 2:
+            raise ValueError(f'max_rate_hz must be at least {2.0 / WINDOW_S:g} (two messages '
                              f'per {WINDOW_S:g} s window), got {max_rate_hz}')
         self.topic = topic
         self.max_bytes = int(max_bytes)
         self.max_rate_hz = float(max_rate_hz)
         self.window_ns = int(WINDOW_S * 1e9)
-        self.admitted: collections.deque = collections.deque(
-            maxlen=int(max_rate_hz * WINDOW_S))       # arrival times of the latest admitted
+        self.count = int(round(max_rate_hz * WINDOW_S))          # taken per window
+        self.arrivals: collections.deque = collections.deque(maxlen=self.count)
         self.refused_size = self.refused_rate = 0
         self.last_kind: Optional[str] = None          # 'size' or 'rate': the last refusal's
         self.last_flood_ns: Optional[int] = None      # when a message was last over the rate
-        self.last_flood = ''
+        self.last_flood = ''                          # why (the first of the latest flood)
 
     def admit(self, size: int, now_ns: int) -> Optional[str]:
-        """
-        Return why a message of ``size`` bytes arriving at ``now_ns`` is refused, or None.
-
-        An admitted message counts towards the rate; a refused one does not, so a flood is
-        refused for as long as it lasts and the topic's own rate passes again after it.
-        """
+        """Return why a message of ``size`` bytes arriving at ``now_ns`` is refused, or None."""
+        times = self.arrivals
+        over = len(times) == times.maxlen and now_ns - times[0] < self.window_ns
+        span = (now_ns - times[0]) * 1e-9 if times else 0.0
+        times.append(now_ns)
+        if over or self.flooding(now_ns):
+            self.refused_rate += 1
+            self.last_kind = 'rate'
+            if over:
+                if not self.flooding(now_ns):             # a new flood: say how it began
+                    self.last_flood = (f'{self.topic}: {self.count + 1} messages within '
+                                       f'{span:.3f} s, over the {self.count} per '
+                                       f'{WINDOW_S:g} s taken ({self.max_rate_hz:g} a second)')
+                self.last_flood_ns = now_ns
+            return self.last_flood
         if size > self.max_bytes:
             self.refused_size += 1
             self.last_kind = 'size'
             return (f'{self.topic}: a message of {size} bytes, over the {self.max_bytes} '
                     f'bytes taken')
-        times = self.admitted
-        if len(times) == times.maxlen and now_ns - times[0] < self.window_ns:
-            self.refused_rate += 1
-            span = (now_ns - times[0]) * 1e-9
-            self.last_kind, self.last_flood_ns = 'rate', now_ns
-            self.last_flood = (f'{self.topic}: {len(times) + 1} messages within {span:.3f} s, '
-                               f'over the {self.max_rate_hz:g} per second taken')
-            return self.last_flood
-        times.append(now_ns)
         return None
 
     def flooding(self, now_ns: int) -> str:
-        """Return the last excess of rate if it came within the last window, else ''."""
+        """Return why messages are refused as a flood now (until a window after it), or ''."""
         if self.last_flood_ns is not None and now_ns - self.last_flood_ns < self.window_ns:
             return f'still flooded: {self.last_flood}'
         return ''
+
+    def summary(self) -> str:
+        """Return ``topic=refused by size/by rate`` (the nodes' ``refused_unread``)."""
+        return f'{self.topic}={self.refused_size}/{self.refused_rate}'
