@@ -420,7 +420,7 @@ def _fault_of(manager_states, t0: int) -> str:
     """
     Return the manager's first fault of the run from ``t0`` ('' for none).
 
-    A fault of the run before is republished (20 Hz) until the start clears it: a fault
+    A fault of the run before is republished (10 Hz) until the start clears it: a fault
     counts once the manager has shown another state since ``t0``, unless it never did.
     """
     after = [s for t, s in manager_states if t >= t0]

@@ -27,7 +27,8 @@ from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from .common import LATCHED_QOS, ParamNode, PATH_QOS, run, STREAM_QOS, TRAJECTORY_QOS
+from .common import (LATCHED_QOS, MAX_CHUNK_SAMPLES, ParamNode, PATH_QOS, run, STREAM_QOS,
+                     TRAJECTORY_QOS)
 from ..config import config_file
 from ..mechanism import Mechanism
 from ..runtime.messages import FRAME, path_msg, pose_bytes, trajectory_bytes, vertices_msg
@@ -64,8 +65,9 @@ class TrajectoryPlanner(ParamNode):
                    'now (s): its replacement must reach every node before', 1e-3, 1.0)
         self.param('preview_horizon', 0.6, 'how far ahead (s) the motion is committed and '
                    'published', 0.01, 10.0)
-        self.param('publish_rate_hz', 5.0, 'rate (Hz) of /ee_trajectory without commands',
-                   0.1, 200.0)
+        self.param('publish_rate_hz', 5.0, 'rate (Hz) of /ee_trajectory without commands (at '
+                   'most half the 50 a second the nodes downstream take: the commands and '
+                   "the manager's replacements come besides)", 0.1, 25.0)
         self.param('monitor_rate_hz', 100.0, 'rate (Hz) of /ee_pose_setpoint', 1.0, 1000.0)
         self.param('vertex_handshake', True, 'wait at every vertex until granted through '
                    '~/continue (the redundancy manager does it)')
@@ -77,7 +79,7 @@ class TrajectoryPlanner(ParamNode):
         self.manager_dog = Watchdog(self.param(
             'manager_timeout', 0.5, 'with vertex_handshake: hold when /redundancy_manager/'
             'state (a 10 Hz heartbeat) is silent this long or shows a fault (s)',
-            1e-3, 60.0, tighten='down'))
+            0.25, 60.0, tighten='down'))
         self.pose_pub = self.create_publisher(PoseStamped, 'ee_pose_setpoint', STREAM_QOS)
         self.traj_pub = self.create_publisher(JointTrajectory, 'ee_trajectory',
                                               TRAJECTORY_QOS)
@@ -125,6 +127,11 @@ class TrajectoryPlanner(ParamNode):
         if why:
             raise ValueError(f'{path}: trajectory {traj.name!r} {why}')
         dt_ns = int(round(v['sample_period'] * 1e9))
+        if v['preview_horizon'] / v['sample_period'] > MAX_CHUNK_SAMPLES:
+            raise ValueError(f"preview_horizon {v['preview_horizon']:g} s over sample_period "
+                             f"{v['sample_period']:g} s makes chunks of more than "
+                             f'{MAX_CHUNK_SAMPLES} samples, more than the nodes downstream '
+                             f'read (max_message_bytes)')
         core = PlannerCore(traj, dt_ns, v['vertex_handshake'], v['hold_ramp_time'],
                            int(round(v['lead_time'] * 1e9)),
                            int(round(v['preview_horizon'] * 1e9)))
