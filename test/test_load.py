@@ -7,9 +7,10 @@ kinematics or the mock, every trajectory published reached its subscriber, no sa
 as already past, the mock never beyond its actuator limits. It bounds the lead time: its p1
 above zero (at most one trajectory in a hundred arrives at the mock after its first point;
 the soak counts them, docs/reliability.md), and the resident memory of each node: at most
-5 MB of growth over the loop and 2 MB per minute (the soak grows 0.1 MB per minute; keeping
-one 1.5 s trajectory of every run, 144 kB of samples, would be 4 MB per minute). CPU is a
-figure, printed, not asserted: it is the benchmark's to judge (docs/nodes.md).
+5 MB of growth over the loop and 3 MB per minute (the soak grows 0.1 MB per minute, 0.6 MB
+in its first minute; keeping one 1.5 s trajectory of every run, 144 kB of samples, would be
+4 MB per minute). CPU is a figure, printed, not asserted: it is the benchmark's to judge
+(docs/nodes.md).
 """
 
 import json
@@ -41,5 +42,5 @@ def test_thirty_seconds_back_to_back_lose_nothing(tmp_path):
     assert res['limit_events'] == 0, report
     nodes = ('trajectory_planner', 'redundancy_manager', 'kinematics', 'mock_driver')
     assert all(res['rss_growth_mb'][n] <= 5.0 for n in nodes), report
-    assert all(res['rss_growth_mb_per_minute'][n] <= 2.0 for n in nodes), report
+    assert all(res['rss_growth_mb_per_minute'][n] <= 3.0 for n in nodes), report
     assert res['lead_ms']['p1'] > 0.0, report

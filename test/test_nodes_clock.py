@@ -16,6 +16,7 @@ accepted once it runs. Every wait is on an event, bounded.
 """
 
 import re
+import signal
 import threading
 import time
 
@@ -167,6 +168,7 @@ def hardware(rig, process_group):
         _activate(session)
         yield session, clock, status
     finally:
+        process_group.kill('clock_hardware_interface', signal.SIGINT)   # (its segments go)
         node.destroy_timer(timer)
         node.destroy_publisher(pub)
         for sub in made:
