@@ -17,7 +17,8 @@ unread (``refused_unread``: too large / over the rate) and the fault it latched.
 baseline is the manager's stream alone.
 
 Run: ``.venv/bin/python benchmarks/bench_floods.py [--seconds 5]`` (LOCALHOST discovery
-and a random ROS_DOMAIN_ID unless set).
+and a random ROS_DOMAIN_ID unless set); ``--json FILE`` also writes the figures,
+``--render FILE`` prints them again (:mod:`bench_results`).
 """
 
 import argparse
@@ -26,6 +27,7 @@ import tempfile
 import threading
 import time
 
+import bench_results
 import numpy as np
 from rrr_redundancy.testing.processes import cpu_seconds, local_ros_environment, ProcessGroup
 
@@ -38,12 +40,28 @@ CASES = (('baseline: the manager, 10 per second', None, None),
          ('/joint_states as fast as one thread publishes', 'joints', 0.0))
 
 
+def tables(f: dict) -> str:
+    """Return the Markdown table of the figures ``f`` (as written by ``--json``)."""
+    lines = [f"Floods on kinematics, {f['seconds']:g} s each, kinematics and the mock as "
+             f"processes; {f['machine']}; commit {f['commit']}, {f['utc']} UTC.", '',
+             '| case | published [Hz] | kinematics CPU [% of a core] | mock CPU [%] | refused '
+             "unread (too large / over the rate, since the start) | kinematics' fault |",
+             '|---|---:|---:|---:|---|---|']
+    for label, hz, kin, mock, unread, fault in f['cases']:
+        lines.append(f'| {label} | {hz:.0f} | {kin:.1f} | {mock:.1f} | {unread} | {fault} |')
+    return '\n'.join(lines) + '\n'
+
+
 def main(argv=None):
     """Run every case and print the table."""
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     p.add_argument('--seconds', type=float, default=5.0, help='length of each case (s)')
+    bench_results.add_arguments(p)
     args = p.parse_args(argv)
+    if bench_results.render(args, tables):
+        return 0
     local_ros_environment('bench-floods-log-')
+    origin = bench_results.provenance()
 
     from bench_monitor import LeanMonitor
     import rclpy
@@ -123,8 +141,8 @@ def main(argv=None):
                            'fresh diagnostics')
             k = mon.diag['kinematics']
             fault = '; '.join(f for f in (k.get('input_fault'), k.get('feedback_fault')) if f)
-            rows.append((label, count[0] / wall if topic else 10.0, cpu['kinematics'],
-                         cpu['mock_driver'], k.get('refused_unread', ''), fault))
+            rows.append([label, count[0] / wall if topic else 10.0, cpu['kinematics'],
+                         cpu['mock_driver'], k.get('refused_unread', ''), fault])
             deadline = time.monotonic() + 10.0
             while fault and time.monotonic() < deadline:       # the reset, after the flood
                 time.sleep(0.2)
@@ -139,13 +157,9 @@ def main(argv=None):
             rclpy.try_shutdown()
             group.stop()
             group.cleanup_shm()
-    print(f'## Floods on kinematics, {args.seconds:g} s each (kinematics and the mock as '
-          f'processes)\n')
-    print('| case | published [Hz] | kinematics CPU [% of a core] | mock CPU [%] | refused '
-          "unread (too large / over the rate, since the start) | kinematics' fault |")
-    print('|---|---:|---:|---:|---|---|')
-    for label, hz, kin, mock, unread, fault in rows:
-        print(f'| {label} | {hz:.0f} | {kin:.1f} | {mock:.1f} | {unread} | {fault} |')
+    figures = {**origin, 'seconds': args.seconds, 'cases': rows}
+    print(tables(figures), end='')
+    bench_results.write(args, figures)
     return 0
 
 

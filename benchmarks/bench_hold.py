@@ -11,16 +11,17 @@ effect are extensions, not changes). The reaction is that sample's time minus th
 time of the call; the trajectory carrying it must have arrived before it ("in time"). It
 also checks that the motion ends at rest within the hold ramp. Prints a Markdown table.
 
-Run: ``.venv/bin/python benchmarks/bench_hold.py [--holds 20] [--seed 1]``.
+Run: ``.venv/bin/python benchmarks/bench_hold.py [--holds 20] [--seed 1]``; ``--json FILE``
+also writes the figures, ``--render FILE`` prints them again (:mod:`bench_results`).
 """
 
 import argparse
-import os
 import random
 import sys
 import tempfile
 import time
 
+import bench_results
 import numpy as np
 from rrr_redundancy.testing.processes import local_ros_environment, ProcessGroup
 
@@ -42,13 +43,34 @@ def _changed(effect, t, q):
     return out
 
 
+def tables(f: dict) -> str:
+    """Return the Markdown table of the figures ``f`` (as written by ``--json``)."""
+    n = len(f['reactions_ms'])
+    reactions = np.array([r for r in f['reactions_ms'] if r is not None])
+    return '\n'.join([
+        f"Hold reaction: {n} holds at random times in segment 0 of t_I (seed {f['seed']}), "
+        f"one process per node; {f['machine']}; commit {f['commit']}, {f['utc']} UTC.", '',
+        '| holds | reaction p50 / p99 / max [ms] | changes in time | at rest at the end |',
+        '|---:|---|---:|---:|',
+        f'| {n} | {np.percentile(reactions, 50):.1f} / {np.percentile(reactions, 99):.1f} / '
+        f'{reactions.max():.1f} | {sum(1 for r in f["in_time"] if r)} / {n} | '
+        f'{sum(1 for r in f["at_rest"] if r)} / {n} |', '',
+        'reaction: the first actuator sample that differs from what was in effect at the '
+        'call, minus the time of the call (the planner splices a hold its lead_time, 45 ms, '
+        'ahead).']) + '\n'
+
+
 def main(argv=None):
     """Run the benchmark and print the table."""
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     p.add_argument('--holds', type=int, default=20)
     p.add_argument('--seed', type=int, default=1)
+    bench_results.add_arguments(p)
     args = p.parse_args(argv)
+    if bench_results.render(args, tables):
+        return 0
     local_ros_environment('bench-hold-log-')
+    origin = bench_results.provenance()
 
     from bench_monitor import LeanMonitor
     import rclpy
@@ -126,18 +148,11 @@ def main(argv=None):
             group.stop()
             group.cleanup_shm()
 
-    reactions = np.array([r[0] for r in rows if r[0] is not None])
-    print(f'## Hold reaction: {len(rows)} holds at random times in segment 0 of t_I, one '
-          f'process per node ({os.cpu_count()} cores)\n')
-    print('| holds | reaction p50 / p99 / max [ms] | changes in time | at rest at the end |')
-    print('|---:|---|---:|---:|')
-    print(f'| {len(rows)} | {np.percentile(reactions, 50):.1f} / '
-          f'{np.percentile(reactions, 99):.1f} / {reactions.max():.1f} | '
-          f'{sum(1 for r in rows if r[1])} / {len(rows)} | '
-          f'{sum(1 for r in rows if r[2])} / {len(rows)} |')
-    print('\nreaction: the first actuator sample that differs from what was in effect at the '
-          'call, minus the time of the call (the planner splices a hold its lead_time, 45 ms, '
-          'ahead).')
+    figures = {**origin, 'seed': args.seed,
+               'reactions_ms': [r[0] for r in rows], 'in_time': [r[1] for r in rows],
+               'at_rest': [r[2] for r in rows]}
+    print(tables(figures), end='')
+    bench_results.write(args, figures)
     return 0
 
 

@@ -35,13 +35,12 @@ run in ``benchmarks/results/`` are that text).
 """
 
 import argparse
-import json
-import os
 import subprocess
 import sys
 import tempfile
 import time
 
+import bench_results
 from rrr_redundancy.testing.processes import (cpu_seconds, local_ros_environment,
                                               ProcessGroup, rss_mb)
 import yaml
@@ -159,34 +158,6 @@ def tables(f: dict) -> str:
     return '\n'.join(lines) + '\n'
 
 
-def _machine() -> str:
-    """Return the cores and the CPU model of this machine."""
-    model = ''
-    try:
-        with open('/proc/cpuinfo', encoding='utf-8') as fh:
-            for line in fh:
-                if line.startswith('model name'):
-                    model = ' '.join(line.split(':', 1)[1].split())
-                    break
-    except OSError:
-        pass
-    return f'{os.cpu_count()} cores' + (f' ({model})' if model else '')
-
-
-def _commit() -> str:
-    """Return the short commit of this checkout, with ``+changes`` if it has any."""
-    here = os.path.dirname(os.path.abspath(__file__))
-    try:
-        rev = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], cwd=here, text=True,
-                             capture_output=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(['git', 'status', '--porcelain', '--untracked-files=no'],
-                               cwd=here, text=True, capture_output=True,
-                               timeout=10).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return 'unknown'
-    return (rev or 'unknown') + ('+changes' if dirty else '')
-
-
 def main(argv=None):
     """Run the benchmark and print the table."""
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
@@ -196,20 +167,15 @@ def main(argv=None):
                    help='length of the windows reported one by one (s)')
     p.add_argument('--strategies', nargs='+',
                    default=['discrete', 'continuous', 'semi_continuous_optimal'])
-    p.add_argument('--json', help='also write the figures to this JSON file')
-    p.add_argument('--render', metavar='FILE.json',
-                   help='print the tables of a run written by --json, and run nothing')
+    bench_results.add_arguments(p)
     p.add_argument('--set', action='append', default=[], metavar='NODE.NAME=VALUE',
                    help='a parameter of one node (a YAML value), e.g. '
                         'trajectory_planner.publish_rate_hz=10; repeatable')
     args = p.parse_args(argv)
-    if args.render:
-        with open(args.render, encoding='utf-8') as fh:
-            print(tables(json.load(fh)), end='')
+    if bench_results.render(args, tables):
         return 0
     local_ros_environment('bench-nodes-log-')
-    utc = time.strftime('%Y-%m-%d %H:%M', time.gmtime())
-    commit = _commit()          # (at the start: the code the nodes run, whatever changes later)
+    origin = bench_results.provenance()   # (at the start: the code the nodes run)
 
     from bench_monitor import LeanMonitor
     import rclpy
@@ -316,7 +282,7 @@ def main(argv=None):
             int(d('kinematics', 'trajectories_published')) -      # stops included
             int(d('mock_driver', 'trajectories_received')))
     figures = {
-        'commit': commit, 'utc': utc, 'machine': _machine(), 'duration': args.duration,
+        **origin, 'duration': args.duration,
         'strategies': list(args.strategies), 'set': list(args.set),
         'runs': runs, 'faults': faults, 'seconds': wall, 'cpu_percent': cpu,
         'cpu_percent_nodes': sum(cpu[n] for n in NODES), 'rss_growth_mb': rss,
@@ -340,9 +306,7 @@ def main(argv=None):
           f"{d('mock_driver', 'trajectories_received')} received")
     print('\nCounts are over the whole life of the nodes (the warm-up runs included); CPU and '
           'memory over the loop only.')
-    if args.json:
-        with open(args.json, 'w', encoding='utf-8') as fh:
-            json.dump(figures, fh, indent=1)
+    bench_results.write(args, figures)
     return 0
 
 

@@ -14,7 +14,8 @@ its rate. A second table times, in this process, building and serializing a mess
 reading one back, through rclpy and through :mod:`rrr_redundancy.runtime.cdr`.
 
 Run: ``.venv/bin/python benchmarks/bench_rclpy.py [--seconds 20] [--rate 100]``
-(LOCALHOST discovery and a random ROS_DOMAIN_ID unless set).
+(LOCALHOST discovery and a random ROS_DOMAIN_ID unless set); ``--json FILE`` also writes the
+figures, ``--render FILE`` prints them again (:mod:`bench_results`).
 """
 
 import argparse
@@ -24,6 +25,7 @@ import sys
 import tempfile
 import time
 
+import bench_results
 from rrr_redundancy.testing.processes import cpu_seconds, local_ros_environment
 
 CHILD = r"""
@@ -164,32 +166,44 @@ def codec_rows():
          _best_us(lambda: joint_state_of(js)))]
 
 
+def tables(f: dict) -> str:
+    """Return the Markdown tables of the figures ``f`` (as written by ``--json``)."""
+    rate = f['rate']
+    idle = f['elements'][0][1]
+    lines = [f"rclpy elements at {rate:g} Hz, {f['seconds']:g} s each, EventsExecutor; "
+             f"{f['machine']}; commit {f['commit']}, {f['utc']} UTC.", '',
+             '| element | CPU [% of a core] | callbacks (start-up included) | CPU per callback '
+             'above idle [ms] | feeder CPU [%] |', '|---|---:|---:|---:|---:|']
+    for label, cpu, feeder, n in f['elements']:
+        per = 10.0 * (cpu - idle) / rate if n else float('nan')     # ms per callback
+        lines.append(f'| {label} | {cpu:.2f} | {n} | {per:.3f} | '
+                     f'{"" if feeder is None else f"{feeder:.2f}"} |')
+    lines += ['', 'Messages: build and serialize, deserialize and read (us, best of 5):', '',
+              '| message | rclpy write | codec write | rclpy read | codec read |',
+              '|---|---:|---:|---:|---:|']
+    for label, *us in f['codec']:
+        lines.append(f'| {label} | ' + ' | '.join(f'{u:.1f}' for u in us) + ' |')
+    return '\n'.join(lines) + '\n'
+
+
 def main(argv=None):
-    """Run every case and print the table."""
+    """Run every case and print the tables."""
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     p.add_argument('--seconds', type=float, default=20.0, help='measured time per case (s)')
     p.add_argument('--rate', type=float, default=100.0, help='rate of every element (Hz)')
+    bench_results.add_arguments(p)
     args = p.parse_args(argv)
+    if bench_results.render(args, tables):
+        return 0
     local_ros_environment('bench-rclpy-log-')
+    origin = bench_results.provenance()
     tempfile.tempdir = None
-    rows = []
-    for label, kind, feeder in CASES:
-        rows.append((label, *_run(kind, feeder, args.seconds, args.rate)))
-    idle = rows[0][1]
-    print(f'## rclpy elements at {args.rate:g} Hz, {args.seconds:g} s each, EventsExecutor\n')
-    print('| element | CPU [% of a core] | callbacks (start-up included) | CPU per callback '
-          'above idle [ms] '
-          '| feeder CPU [%] |')
-    print('|---|---:|---:|---:|---:|')
-    for label, cpu, feeder, n in rows:
-        per = 10.0 * (cpu - idle) / args.rate if n else float('nan')   # ms per callback
-        print(f'| {label} | {cpu:.2f} | {n} | {per:.3f} | '
-              f'{"" if feeder is None else f"{feeder:.2f}"} |')
-    print('\n## Messages: build and serialize, deserialize and read (us, best of 5)\n')
-    print('| message | rclpy write | codec write | rclpy read | codec read |')
-    print('|---|---:|---:|---:|---:|')
-    for label, *us in codec_rows():
-        print(f'| {label} | ' + ' | '.join(f'{u:.1f}' for u in us) + ' |')
+    rows = [[label, *_run(kind, feeder, args.seconds, args.rate)]
+            for label, kind, feeder in CASES]
+    figures = {**origin, 'seconds': args.seconds, 'rate': args.rate, 'elements': rows,
+               'codec': [list(r) for r in codec_rows()]}
+    print(tables(figures), end='')
+    bench_results.write(args, figures)
     return 0
 
 

@@ -4,27 +4,31 @@ import importlib.util
 import json
 from pathlib import Path
 import re
+import sys
 
 ROOT = Path(__file__).resolve().parents[1]
-BLOCK = re.compile(r'<!-- generated: benchmarks/bench_nodes\.py --render (\S+) -->\n'
+BLOCK = re.compile(r'<!-- generated: benchmarks/(bench_\w+)\.py --render (\S+) -->\n'
                    r'(.*?)<!-- end generated -->', re.S)
 
 
-def _bench_nodes():
-    spec = importlib.util.spec_from_file_location('bench_nodes',
-                                                  ROOT / 'benchmarks' / 'bench_nodes.py')
+def _tables(script: str):
+    """Return ``tables`` of ``benchmarks/<script>.py`` (its siblings importable, as run)."""
+    here = str(ROOT / 'benchmarks')
+    if here not in sys.path:
+        sys.path.insert(0, here)
+    spec = importlib.util.spec_from_file_location(script, ROOT / 'benchmarks' / f'{script}.py')
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return module
+    return module.tables
 
 
 def test_every_benchmark_table_of_the_docs_is_its_json_rendered():
-    tables = _bench_nodes().tables
-    found = 0
+    found = set()
     for doc in ('docs/nodes.md', 'docs/reliability.md'):
-        for path, text in BLOCK.findall((ROOT / doc).read_text(encoding='utf-8')):
+        for script, path, text in BLOCK.findall((ROOT / doc).read_text(encoding='utf-8')):
             figures = json.loads((ROOT / path).read_text(encoding='utf-8'))
-            assert text == tables(figures), f'{doc}: the tables of {path} are not its JSON'
+            assert text == _tables(script)(figures), \
+                f'{doc}: the tables of {path} are not its JSON rendered by {script}.py'
             assert '+changes' not in figures['commit'], f'{path}: not of a commit'
-            found += 1
-    assert found, 'no generated benchmark table in the docs'
+            found.add(script)
+    assert 'bench_nodes' in found, 'no generated table of the soak in the docs'
